@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.18)
+project(lanteri VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the interactive loop is the product, and Debug Ceres/Eigen is 20x slower.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(LANTERI_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(LANTERI_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(LANTERI_BUILD_PYTHON "Build the pybind11 extension for /usr/bin/python3" ON)
+
+# Blender loads Debian's /usr/bin/python3; a pyenv python3 earlier on PATH must not be picked.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+set(PYTHON_EXECUTABLE ${Python3_EXECUTABLE})
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(OpenMesh REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(OpenMP REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(cli)
+
+if(LANTERI_BUILD_PYTHON)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
+  find_package(pybind11 CONFIG REQUIRED)
+  add_subdirectory(bindings)
+endif()
+
+if(LANTERI_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(LANTERI_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,342 @@
+#include "mesh/mesh.h"
+
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/IO/importer/ImporterT.hh>
+#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+namespace lanteri {
+namespace {
+
+struct DoubleTraits : public OpenMesh::DefaultTraits {
+  using Point = OpenMesh::Vec3d;
+};
+using PolyMesh = OpenMesh::PolyMesh_ArrayKernelT<DoubleTraits>;
+
+// Records the polygons a reader hands over, in file order, without inserting them into the
+// halfedge kernel (which would drop or split non-manifold faces and so break the 1:1 mapping).
+class RecordingImporter : public OpenMesh::IO::ImporterT<PolyMesh> {
+ public:
+  explicit RecordingImporter(PolyMesh& mesh) : ImporterT<PolyMesh>(mesh) {}
+  OpenMesh::FaceHandle add_face(const VHandles& indices) override {
+    std::vector<int> polygon(indices.size());
+    for (size_t k = 0; k < indices.size(); ++k) polygon[k] = indices[k].idx();
+    polygons.push_back(std::move(polygon));
+    return OpenMesh::FaceHandle();
+  }
+  std::vector<std::vector<int>> polygons;
+};
+
+struct UnionFind {
+  std::vector<int> parent;
+  explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int find(int a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+std::string lower_extension(const std::string& path) {
+  auto dot = path.find_last_of('.');
+  if (dot == std::string::npos) return "";
+  std::string ext = path.substr(dot + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  return ext;
+}
+
+}  // namespace
+
+TriangleMesh load_mesh(const std::string& path) {
+  {
+    std::ifstream probe(path);
+    if (!probe) throw InputError("cannot open '" + path + "': check the path and permissions");
+  }
+  const std::string ext = lower_extension(path);
+  if (ext != "obj" && ext != "ply" && ext != "stl" && ext != "off")
+    throw InputError("'" + path + "' is not a mesh format Lanteri reads: use OBJ, PLY, STL or OFF");
+  PolyMesh mesh;
+  RecordingImporter importer(mesh);
+  OpenMesh::IO::Options options;
+  if (!OpenMesh::IO::IOManager().read(path, importer, options))
+    throw InputError("could not read '" + path + "': the file is damaged or not a valid ." + ext);
+
+  TriangleMesh out;
+  out.V.resize(static_cast<Eigen::Index>(mesh.n_vertices()), 3);
+  for (const auto vh : mesh.vertices()) {
+    const auto& p = mesh.point(vh);
+    out.V.row(vh.idx()) << p[0], p[1], p[2];
+  }
+  size_t triangles = 0;
+  for (const auto& poly : importer.polygons) triangles += poly.size() >= 3 ? poly.size() - 2 : 0;
+  out.F.resize(static_cast<Eigen::Index>(triangles), 3);
+  out.source_polygon.reserve(triangles);
+  Eigen::Index t = 0;
+  for (size_t p = 0; p < importer.polygons.size(); ++p) {
+    const auto& poly = importer.polygons[p];
+    for (size_t k = 1; k + 1 < poly.size(); ++k) {
+      out.F.row(t++) << poly[0], poly[k], poly[k + 1];
+      out.source_polygon.push_back(static_cast<int>(p));
+    }
+  }
+  out.polygon_count = static_cast<int>(importer.polygons.size());
+  check_arrays(out.V, out.F);
+  return out;
+}
+
+void save_mesh(const std::string& path, const MatrixX3d& V, const MatrixX3i& F,
+               const std::vector<int>* face_region) {
+  const std::string ext = lower_extension(path);
+  if (face_region && face_region->size() != static_cast<size_t>(F.rows()))
+    throw InputError("internal: one region label per face is needed to write '" + path + "'");
+  if (ext == "obj") {
+    std::ofstream out(path);
+    if (!out) throw InputError("cannot write '" + path + "': check the folder exists");
+    char line[128];
+    for (Eigen::Index i = 0; i < V.rows(); ++i) {
+      std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", V(i, 0), V(i, 1), V(i, 2));
+      out << line;
+    }
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      out << "f " << F(f, 0) + 1 << ' ' << F(f, 1) + 1 << ' ' << F(f, 2) + 1 << '\n';
+    if (!out) throw InputError("writing '" + path + "' failed: is the disk full?");
+    return;
+  }
+  if (ext != "ply") throw InputError("output '" + path + "' must end in .ply or .obj");
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw InputError("cannot write '" + path + "': check the folder exists");
+  out << "ply\nformat binary_little_endian 1.0\ncomment written by lanteri\n"
+      << "element vertex " << V.rows() << "\nproperty float x\nproperty float y\nproperty float z\n"
+      << "element face " << F.rows() << "\nproperty list uchar int vertex_indices\n";
+  if (face_region) out << "property int region\n";
+  out << "end_header\n";
+  std::vector<char> buffer;
+  buffer.reserve(static_cast<size_t>(V.rows()) * 12);
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const float x = static_cast<float>(V(i, k));
+      buffer.insert(buffer.end(), reinterpret_cast<const char*>(&x),
+                    reinterpret_cast<const char*>(&x) + 4);
+    }
+  out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+  buffer.clear();
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    buffer.push_back(3);
+    for (int k = 0; k < 3; ++k) {
+      const int32_t v = F(f, k);
+      buffer.insert(buffer.end(), reinterpret_cast<const char*>(&v),
+                    reinterpret_cast<const char*>(&v) + 4);
+    }
+    if (face_region) {
+      const int32_t r = (*face_region)[static_cast<size_t>(f)];
+      buffer.insert(buffer.end(), reinterpret_cast<const char*>(&r),
+                    reinterpret_cast<const char*>(&r) + 4);
+    }
+  }
+  out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+  if (!out) throw InputError("writing '" + path + "' failed: is the disk full?");
+}
+
+void check_arrays(const MatrixX3d& V, const MatrixX3i& F) {
+  if (V.rows() == 0 || F.rows() == 0)
+    throw InputError("the mesh is empty (" + std::to_string(V.rows()) + " vertices, " +
+                     std::to_string(F.rows()) + " faces): select a mesh object with faces");
+  if (!V.allFinite()) {
+    Eigen::Index bad = 0;
+    for (Eigen::Index i = 0; i < V.rows(); ++i)
+      if (!V.row(i).allFinite()) ++bad;
+    throw InputError(std::to_string(bad) +
+                     " vertices have NaN or infinite coordinates: fix or delete them first");
+  }
+  const int nV = static_cast<int>(V.rows());
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (F(f, k) < 0 || F(f, k) >= nV)
+        throw InputError("face " + std::to_string(f) + " uses vertex " + std::to_string(F(f, k)) +
+                         ", but the mesh has " + std::to_string(nV) +
+                         " vertices (indices start at 0): the face list is corrupt");
+}
+
+SurfaceTopology::SurfaceTopology(const MatrixX3i& F, int nV_) : nV(nV_), nF(int(F.rows())) {
+  // Sort the 3F half-edges by their undirected key; runs of equal keys are edges.
+  const size_t nH = size_t(nF) * 3;
+  std::vector<uint64_t> keys(nH);
+  for (int f = 0; f < nF; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = uint32_t(F(f, k)), b = uint32_t(F(f, (k + 1) % 3));
+      keys[size_t(f) * 3 + k] = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+    }
+  std::vector<uint32_t> order(nH);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) {
+    return keys[x] < keys[y] || (keys[x] == keys[y] && x < y);
+  });
+  face_edges.assign(size_t(nF), {-1, -1, -1});
+  edge_face_offsets.reserve(nH / 2 + 2);
+  edge_faces.reserve(nH);
+  for (size_t i = 0; i < nH;) {
+    size_t j = i;
+    const int e = int(edges.size());
+    edges.push_back({int(keys[order[i]] >> 32), int(keys[order[i]] & 0xffffffffu)});
+    edge_face_offsets.push_back(int(edge_faces.size()));
+    while (j < nH && keys[order[j]] == keys[order[i]]) {
+      face_edges[order[j] / 3][order[j] % 3] = e;
+      edge_faces.push_back(int(order[j] / 3));
+      ++j;
+    }
+    i = j;
+  }
+  edge_face_offsets.push_back(int(edge_faces.size()));
+
+  // Vertex -> faces.
+  vertex_face_offsets.assign(size_t(nV) + 1, 0);
+  for (int f = 0; f < nF; ++f)
+    for (int k = 0; k < 3; ++k) ++vertex_face_offsets[size_t(F(f, k)) + 1];
+  std::partial_sum(vertex_face_offsets.begin(), vertex_face_offsets.end(),
+                   vertex_face_offsets.begin());
+  vertex_faces.resize(nH);
+  std::vector<int> cursor(vertex_face_offsets.begin(), vertex_face_offsets.end() - 1);
+  for (int f = 0; f < nF; ++f)
+    for (int k = 0; k < 3; ++k) vertex_faces[size_t(cursor[size_t(F(f, k))]++)] = f;
+
+  // Vertex -> vertices from the edge list.
+  vertex_vertex_offsets.assign(size_t(nV) + 1, 0);
+  for (const auto& e : edges)
+    if (e[0] != e[1]) {
+      ++vertex_vertex_offsets[size_t(e[0]) + 1];
+      ++vertex_vertex_offsets[size_t(e[1]) + 1];
+    }
+  std::partial_sum(vertex_vertex_offsets.begin(), vertex_vertex_offsets.end(),
+                   vertex_vertex_offsets.begin());
+  vertex_vertices.resize(size_t(vertex_vertex_offsets.back()));
+  cursor.assign(vertex_vertex_offsets.begin(), vertex_vertex_offsets.end() - 1);
+  for (const auto& e : edges)
+    if (e[0] != e[1]) {
+      vertex_vertices[size_t(cursor[size_t(e[0])]++)] = e[1];
+      vertex_vertices[size_t(cursor[size_t(e[1])]++)] = e[0];
+    }
+}
+
+int SurfaceTopology::face_across(int f, int k) const {
+  const int e = face_edges[size_t(f)][size_t(k)];
+  if (edge_face_count(e) != 2) return -1;
+  const int a = edge_faces[size_t(edge_face_offsets[size_t(e)])];
+  const int b = edge_faces[size_t(edge_face_offsets[size_t(e)]) + 1];
+  return a == f ? b : a;
+}
+
+FaceGeometry face_geometry(const MatrixX3d& V, const MatrixX3i& F) {
+  FaceGeometry g;
+  const Eigen::Index nF = F.rows();
+  g.normal.resize(nF, 3);
+  g.area.resize(nF);
+  g.centroid.resize(nF, 3);
+  for (Eigen::Index f = 0; f < nF; ++f) {
+    const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const Vec3 n = (b - a).cross(c - a);
+    const double len = n.norm();
+    g.area(f) = 0.5 * len;
+    g.normal.row(f) = len > 0 && std::isfinite(len) ? Vec3(n / len) : Vec3::Zero();
+    g.centroid.row(f) = (a + b + c) / 3.0;
+  }
+  return g;
+}
+
+double bounding_box_diagonal(const MatrixX3d& V) {
+  if (V.rows() == 0) return 0.0;
+  return (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+}
+
+MeshReport analyze_mesh(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo) {
+  MeshReport r;
+  r.vertices = int(V.rows());
+  r.faces = int(F.rows());
+  const double diag = bounding_box_diagonal(V);
+  const double area_eps = 1e-14 * diag * diag;
+  for (int f = 0; f < r.faces; ++f) {
+    const bool repeated = F(f, 0) == F(f, 1) || F(f, 1) == F(f, 2) || F(f, 0) == F(f, 2);
+    const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    if (repeated || 0.5 * (b - a).cross(c - a).norm() <= area_eps) {
+      ++r.degenerate_faces;
+      if (r.degenerate_face_ids.size() < 16) r.degenerate_face_ids.push_back(f);
+    }
+  }
+  for (size_t e = 0; e < topo.edges.size(); ++e) {
+    const int n = topo.edge_face_count(int(e));
+    if (n > 2) ++r.nonmanifold_edges;
+    if (n == 1) ++r.boundary_edges;
+    if (n == 2) {
+      // Consistent orientation: the two faces traverse the edge in opposite directions.
+      const int f0 = topo.edge_faces[size_t(topo.edge_face_offsets[e])];
+      const int f1 = topo.edge_faces[size_t(topo.edge_face_offsets[e]) + 1];
+      auto forward = [&](int f) {
+        for (int k = 0; k < 3; ++k)
+          if (topo.face_edges[size_t(f)][size_t(k)] == int(e)) return F(f, k) == topo.edges[e][0];
+        return false;
+      };
+      if (forward(f0) == forward(f1)) ++r.inconsistent_edges;
+    }
+  }
+  // Components over faces, joined through every shared edge.
+  UnionFind faces(r.faces);
+  for (size_t e = 0; e < topo.edges.size(); ++e)
+    for (int i = topo.edge_face_offsets[e] + 1; i < topo.edge_face_offsets[e + 1]; ++i)
+      faces.unite(topo.edge_faces[size_t(topo.edge_face_offsets[e])], topo.edge_faces[size_t(i)]);
+  for (int f = 0; f < r.faces; ++f)
+    if (faces.find(f) == f) ++r.components;
+  // Fans around each vertex: faces joined across manifold edges that contain the vertex.
+  std::vector<int> local;
+  for (int v = 0; v < r.vertices; ++v) {
+    const int begin = topo.vertex_face_offsets[size_t(v)];
+    const int end = topo.vertex_face_offsets[size_t(v) + 1];
+    if (begin == end) {
+      ++r.loose_vertices;
+      continue;
+    }
+    local.assign(topo.vertex_faces.begin() + begin, topo.vertex_faces.begin() + end);
+    UnionFind fans(end - begin);
+    for (int i = 0; i < end - begin; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const int g = topo.face_across(local[size_t(i)], k);
+        if (g < 0) continue;
+        const auto& e = topo.edges[size_t(topo.face_edges[size_t(local[size_t(i)])][size_t(k)])];
+        if (e[0] != v && e[1] != v) continue;
+        auto it = std::find(local.begin(), local.end(), g);
+        if (it != local.end()) fans.unite(i, int(it - local.begin()));
+      }
+    int count = 0;
+    for (int i = 0; i < end - begin; ++i)
+      if (fans.find(i) == i) ++count;
+    if (count > 1) {
+      ++r.nonmanifold_vertices;
+      r.nonmanifold_vertex_ids.push_back(v);
+    }
+  }
+  return r;
+}
+
+std::vector<std::string> MeshReport::warnings() const {
+  std::vector<std::string> w;
+  auto add = [&](int n, const std::string& what) {
+    if (n > 0) w.push_back(std::to_string(n) + " " + what);
+  };
+  add(degenerate_faces, "degenerate faces (zero area); they get no normal and no weight");
+  add(nonmanifold_edges, "non-manifold edges (three or more faces); stylized regions must not touch them");
+  add(nonmanifold_vertices, "non-manifold vertices (faces meeting at a single point)");
+  add(inconsistent_edges, "edges where face orientation flips; recalculate normals outside first");
+  if (components > 1) w.push_back(std::to_string(components) + " separate parts (loose pieces)");
+  add(loose_vertices, "loose vertices used by no face; they are left where they are");
+  return w;
+}
+
+}  // namespace lanteri

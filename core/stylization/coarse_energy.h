@@ -1,0 +1,159 @@
+// The coarse energy of paper Section 4.2, one Ceres residual functor per term.
+//
+// Ceres minimizes 1/2 sum |r|^2, so each functor's residual is scaled to make 1/2 |r|^2 equal the
+// paper's term. Weights are read through pointers into the solver's weight table, so a slider
+// change re-weights the problem without rebuilding it.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <vector>
+
+namespace lanteri {
+
+// A region of the abstracted mesh as seen by one residual: its oriented border loop and its
+// display triangles, with anchors given as positions in that residual's parameter-block list.
+struct RegionShape {
+  std::vector<std::array<int, 2>> loop;       // directed coarse border edges
+  std::vector<std::array<int, 3>> triangles;  // coarse triangles
+  std::vector<int> anchors;                   // every anchor the region touches
+};
+
+// n_r from the border edges alone (Eq. 2): the normalized sum of v_e1 x v_e2.
+template <typename T>
+void region_normal(const RegionShape& s, T const* const* x, double eps2, T n[3]) {
+  n[0] = n[1] = n[2] = T(0);
+  for (const auto& e : s.loop) {
+    const T* a = x[e[0]];
+    const T* b = x[e[1]];
+    n[0] += a[1] * b[2] - a[2] * b[1];
+    n[1] += a[2] * b[0] - a[0] * b[2];
+    n[2] += a[0] * b[1] - a[1] * b[0];
+  }
+  using std::sqrt;
+  const T len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] + T(eps2));
+  for (int k = 0; k < 3; ++k) n[k] /= len;
+}
+
+// Area and area-weighted centroid of the region's coarse triangles (c_r, A(R_r)).
+template <typename T>
+void region_centroid_area(const RegionShape& s, T const* const* x, double eps2, T c[3], T* area) {
+  c[0] = c[1] = c[2] = T(0);
+  *area = T(0);
+  using std::sqrt;
+  for (const auto& t : s.triangles) {
+    const T* p = x[t[0]];
+    const T* q = x[t[1]];
+    const T* r = x[t[2]];
+    const T u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
+    const T v[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+    const T w[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    const T a = T(0.5) * sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + T(eps2));
+    for (int k = 0; k < 3; ++k) c[k] += a * (p[k] + q[k] + r[k]) / T(3);
+    *area += a;
+  }
+  if (s.triangles.empty()) {  // no display triangles: fall back to the anchors' mean
+    for (int i : s.anchors)
+      for (int k = 0; k < 3; ++k) c[k] += x[i][k];
+    for (int k = 0; k < 3; ++k) c[k] /= T(double(s.anchors.size()));
+    *area = T(1);
+    return;
+  }
+  for (int k = 0; k < 3; ++k) c[k] /= *area;
+}
+
+// E_style, first term: lambda_d w_ij s_ij n_i . n_j  ==  lambda_d w_ij s_ij (1/2 |n_i + n_j|^2 - 1).
+// Dropping the constant, 1/2 |r|^2 with r = sqrt(lambda_d w_ij s_ij) (n_i + n_j).
+struct DihedralExaggerationResidual {
+  RegionShape region_i, region_j;
+  const double* weight;  // lambda_d * w_ij * s_ij
+  double eps2;
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    T ni[3], nj[3];
+    region_normal(region_i, x, eps2, ni);
+    region_normal(region_j, x, eps2, nj);
+    const T s = T(std::sqrt(std::max(0.0, *weight)));
+    for (int k = 0; k < 3; ++k) r[k] = s * (ni[k] + nj[k]);
+    return true;
+  }
+};
+
+// E_style, second term: lambda_f f_r sum_{v in R_r} (n_r . (c_r - v))^2 over the region's anchors.
+struct PlanarityResidual {
+  RegionShape region;
+  const double* weight;  // lambda_f * per-region factor
+  double eps2;
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    T n[3], c[3], area;
+    region_normal(region, x, eps2, n);
+    region_centroid_area(region, x, eps2, c, &area);
+    const T s = T(std::sqrt(2.0 * std::max(0.0, *weight)));
+    for (size_t i = 0; i < region.anchors.size(); ++i) {
+      const T* v = x[region.anchors[i]];
+      r[i] = s * (n[0] * (c[0] - v[0]) + n[1] * (c[1] - v[1]) + n[2] * (c[2] - v[2]));
+    }
+    return true;
+  }
+};
+
+// E_area: lambda_a (1 - A(R_r) / A0(R_r))^2.
+struct AreaRatioResidual {
+  RegionShape region;
+  double rest_area;
+  const double* weight;  // lambda_a
+  double eps2;
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    T c[3], area;
+    region_centroid_area(region, x, eps2, c, &area);
+    r[0] = T(std::sqrt(2.0 * std::max(0.0, *weight))) * (T(1) - area / T(rest_area));
+    return true;
+  }
+};
+
+// E_edge: lambda_e (1 - |e| / |e0|)^2 for a coarse border edge.
+struct EdgeLengthResidual {
+  double rest_length;
+  const double* weight;  // lambda_e
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    using std::sqrt;
+    const T d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    const T len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + T(1e-24 * rest_length * rest_length));
+    r[0] = T(std::sqrt(2.0 * std::max(0.0, *weight))) * (T(1) - len / T(rest_length));
+    return true;
+  }
+};
+
+// E_vertex: lambda_v / (2 |e_mean|^2) |v - v0|^2.
+struct VertexResidual {
+  double rest[3];
+  double mean_edge;
+  const double* weight;  // lambda_v
+  template <typename T>
+  bool operator()(const T* v, T* r) const {
+    const T s = T(std::sqrt(std::max(0.0, *weight)) / mean_edge);
+    for (int k = 0; k < 3; ++k) r[k] = s * (v[k] - T(rest[k]));
+    return true;
+  }
+};
+
+// E_normal: lambda_n / 2 |n_r - n0_r|^2.
+struct NormalResidual {
+  RegionShape region;
+  double rest[3];
+  const double* weight;  // lambda_n
+  double eps2;
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    T n[3];
+    region_normal(region, x, eps2, n);
+    const T s = T(std::sqrt(std::max(0.0, *weight)));
+    for (int k = 0; k < 3; ++k) r[k] = s * (n[k] - T(rest[k]));
+    return true;
+  }
+};
+
+}  // namespace lanteri

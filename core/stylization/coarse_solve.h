@@ -1,0 +1,107 @@
+// The coarse solve (paper Section 4.2): Levenberg-Marquardt in Ceres over the anchor positions
+// of the abstracted mesh. The problem is built once; weights live in a table the residuals read,
+// and each solve warm-starts from the last solution.
+#pragma once
+
+#include <ceres/ceres.h>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "abstraction/abstraction.h"
+#include "stylization/lanteri_constraints.h"
+
+namespace lanteri {
+
+// Global weights of the coarse energy (paper Section 5 defaults).
+struct CoarseWeights {
+  double exaggeration = 1.0;  // lambda_d, 0 <= lambda_d < 3
+  double planarity = 1.0;     // lambda_f
+  double area = 10.0;         // lambda_a
+  double edge = 4.0;          // lambda_e
+  double vertex = 60.0;       // lambda_v
+  double normal = 1.0;        // lambda_n
+  bool lanteri = true;        // Lanteri constraints on/off
+  double lanteri_weight = 1.0;  // multiplies lambda_v in Eq. 11a-c
+};
+
+// What a solve did: iterations, time, and each term's final value (the paper's E terms).
+struct SolveReport {
+  int iterations = 0;
+  double seconds = 0.0;
+  bool converged = false;
+  bool skipped = false;  // no solve was needed (lambda_d == 0 returns the rest state)
+  std::map<std::string, double> terms;
+  double total = 0.0;
+};
+
+// A Lanteri constraint as the solver takes it.
+struct LanteriConstraint {
+  LanteriKind kind;
+  LandmarkBlend a, b;  // b unused for Absolute
+};
+
+class CoarseSolver {
+ public:
+  CoarseSolver(const Abstraction& abstraction, std::vector<LanteriConstraint> constraints);
+  CoarseSolver(const CoarseSolver&) = delete;
+  CoarseSolver& operator=(const CoarseSolver&) = delete;
+
+  void set_weights(const CoarseWeights& w);
+  const CoarseWeights& weights() const { return weights_; }
+  // s_ij for region adjacency `pair` (index into graph.adjacency).
+  void set_border_scale(int pair, double scale);
+  // Per-region factor on lambda_f.
+  void set_region_planarity(int region, double factor);
+
+  // Solves the current weights from the last solution. Re-solves the rest state first when a
+  // weight that shapes it changed.
+  SolveReport solve();
+  // Value of each term at the current anchors.
+  std::map<std::string, double> evaluate_terms();
+
+  // Anchor positions: input, rest (lambda_d = 0) and current solution, #A by 3.
+  MatrixX3d input_anchors() const;
+  MatrixX3d rest_anchors() const;
+  MatrixX3d current_anchors() const;
+  // Region planes of the coarse mesh (Eq. 2 normals, triangle centroids) at rest and now.
+  const std::vector<Vec3>& rest_normals() const { return rest_normal_; }
+  const std::vector<Vec3>& rest_centroids() const { return rest_centroid_; }
+  std::vector<Vec3> current_normals() const;
+  std::vector<Vec3> current_centroids() const;
+  double mean_edge_length() const { return mean_edge_; }
+  int anchor_count() const { return int(x_.size() / 3); }
+  int solved_anchor_count() const;
+
+ private:
+  void build();
+  void apply_weights(bool rest);
+  void solve_rest();
+  RegionShape shape_for(int region, std::map<int, int>& local, std::vector<double*>& blocks);
+  void plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const;
+  SolveReport run(bool rest);
+
+  const Abstraction& abs_;
+  std::vector<LanteriConstraint> constraints_;
+  CoarseWeights weights_;
+  std::vector<double> border_scale_;      // s_ij per adjacency
+  std::vector<double> border_length_w_;   // w_ij per adjacency
+  std::vector<double> region_planarity_;  // factor per region
+  std::vector<char> region_active_;       // regions in the solve
+  bool rest_dirty_ = true;
+
+  std::vector<double> input_x_, rest_x_, x_;  // 3A anchor coordinates
+  std::vector<Vec3> rest_normal_, rest_centroid_;
+  double mean_edge_ = 1.0, eps2_ = 0.0;
+
+  // Weight table read by the residuals (stable addresses).
+  std::vector<double> w_dihedral_, w_planarity_;
+  double w_area_ = 0, w_edge_ = 0, w_vertex_ = 0, w_normal_ = 0, w_lanteri_ = 0;
+
+  std::unique_ptr<ceres::Problem> problem_;
+  std::map<std::string, std::vector<ceres::ResidualBlockId>> term_blocks_;
+};
+
+}  // namespace lanteri

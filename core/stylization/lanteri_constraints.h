@@ -1,0 +1,135 @@
+// Lanteri constraints (paper Eq. 11a-c, Appendix A): caliper measurements that keep a sitter
+// recognizable, evaluated through T(p), the blend of region transforms at each landmark.
+#pragma once
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "mesh/mesh.h"
+#include "stylization/coarse_energy.h"
+#include "stylization/region_transform.h"
+
+namespace lanteri {
+
+// Landmark names Lanteri knows. `_l` is the subject's own left (+X when the face looks along -Y
+// with Z up).
+const std::vector<std::string>& landmark_names();
+
+// A named surface point: a vertex, or a face with barycentric coordinates.
+struct Landmark {
+  std::string name;
+  int vertex = -1;
+  int face = -1;
+  Vec3 barycentric = Vec3::Zero();
+};
+
+// Position of a landmark on the mesh V, F.
+Vec3 landmark_position(const MatrixX3d& V, const MatrixX3i& F, const Landmark& l);
+
+// Snaps a point to the closest point on the mesh surface (face + barycentric).
+Landmark landmark_from_point(const MatrixX3d& V, const MatrixX3i& F, const std::string& name,
+                             const Vec3& p);
+
+enum class LanteriKind { Absolute, RelativePosition, RelativeDistance };
+
+// One of the nine measurements of Appendix A.
+struct LanteriMeasure {
+  LanteriKind kind;
+  std::string a, b;  // b empty for Absolute
+  std::string label() const;
+};
+
+// The Appendix A measurements whose landmarks are all present (at most nine).
+std::vector<LanteriMeasure> lanteri_measures(const std::map<std::string, Landmark>& landmarks);
+
+// How the solve sees one landmark: its rest position and the regions blended at it.
+struct LandmarkBlend {
+  Vec3 point = Vec3::Zero();
+  std::vector<int> regions;      // region ids
+  std::vector<double> weights;   // skinning weights (sum to 1 over regions and outside)
+};
+
+// T(p) p for a landmark inside a residual: sum_r w_r (R(n0_r, n_r) (p - c0_r) + c_r), where
+// n_r, c_r come from the anchors and n0_r, c0_r are the rest planes (outside: identity).
+struct LandmarkTransform {
+  LandmarkBlend blend;
+  std::vector<RegionShape> shapes;  // one per blend region, indexed into the residual's blocks
+  const std::vector<Vec3>* rest_normal = nullptr;
+  const std::vector<Vec3>* rest_centroid = nullptr;
+  double eps2 = 0;
+
+  template <typename T>
+  void apply(T const* const* x, T out[3]) const {
+    double rest_weight = 1.0;
+    for (double w : blend.weights) rest_weight -= w;
+    for (int k = 0; k < 3; ++k) out[k] = T(rest_weight * blend.point[k]);  // outside: identity
+    for (size_t i = 0; i < shapes.size(); ++i) {
+      const int r = blend.regions[i];
+      T n[3], c[3], area, R[9];
+      region_normal(shapes[i], x, eps2, n);
+      region_centroid_area(shapes[i], x, eps2, c, &area);
+      const Vec3& n0d = (*rest_normal)[size_t(r)];
+      const Vec3& c0 = (*rest_centroid)[size_t(r)];
+      const T n0[3] = {T(n0d[0]), T(n0d[1]), T(n0d[2])};
+      rotation_between(n0, n, R);
+      const T d[3] = {T(blend.point[0] - c0[0]), T(blend.point[1] - c0[1]),
+                      T(blend.point[2] - c0[2])};
+      for (int k = 0; k < 3; ++k)
+        out[k] += T(blend.weights[i]) * (R[3 * k] * d[0] + R[3 * k + 1] * d[1] +
+                                         R[3 * k + 2] * d[2] + c[k]);
+    }
+  }
+};
+
+// Eq. 11a: lambda_v / (2 |e_mean|^2) |T(p) p - p|^2.
+struct LanteriAbsoluteResidual {
+  LandmarkTransform p;
+  double mean_edge;
+  const double* weight;  // lambda_v * Lanteri weight (0 when the constraints are off)
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    T q[3];
+    p.apply(x, q);
+    const T s = T(std::sqrt(std::max(0.0, *weight)) / mean_edge);
+    for (int k = 0; k < 3; ++k) r[k] = s * (q[k] - T(p.blend.point[k]));
+    return true;
+  }
+};
+
+// Eq. 11b: lambda_v / 2 |(T(p1) p1 - T(p2) p2) - (p1 - p2)|^2 / |p1 - p2|^2.
+struct LanteriRelativePositionResidual {
+  LandmarkTransform p1, p2;
+  const double* weight;
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    T q1[3], q2[3];
+    p1.apply(x, q1);
+    p2.apply(x, q2);
+    const Vec3 d0 = p1.blend.point - p2.blend.point;
+    const T s = T(std::sqrt(std::max(0.0, *weight)) / d0.norm());
+    for (int k = 0; k < 3; ++k) r[k] = s * ((q1[k] - q2[k]) - T(d0[k]));
+    return true;
+  }
+};
+
+// Eq. 11c: lambda_v / 2 (|T(p1) p1 - T(p2) p2| - |p1 - p2|)^2 / |p1 - p2|^2.
+struct LanteriDistanceResidual {
+  LandmarkTransform p1, p2;
+  const double* weight;
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    T q1[3], q2[3];
+    p1.apply(x, q1);
+    p2.apply(x, q2);
+    const double d0 = (p1.blend.point - p2.blend.point).norm();
+    using std::sqrt;
+    const T d = sqrt((q1[0] - q2[0]) * (q1[0] - q2[0]) + (q1[1] - q2[1]) * (q1[1] - q2[1]) +
+                     (q1[2] - q2[2]) * (q1[2] - q2[2]) + T(1e-24 * d0 * d0));
+    r[0] = T(std::sqrt(std::max(0.0, *weight))) * (d - T(d0)) / T(d0);
+    return true;
+  }
+};
+
+}  // namespace lanteri

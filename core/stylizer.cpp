@@ -1,0 +1,304 @@
+#include "stylizer.h"
+
+#include <chrono>
+#include <cmath>
+
+namespace lanteri {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Skinning weights at a landmark: its vertex's, or its face's vertices' blended barycentrically.
+LandmarkBlend blend_at(const Landmark& l, const MatrixX3d& V, const MatrixX3i& F,
+                       const BlendWeights& w, int K) {
+  LandmarkBlend b;
+  b.point = landmark_position(V, F, l);
+  std::map<int, double> acc;
+  auto add = [&](int v, double f) {
+    for (int s = 0; s < BlendWeights::kSlots; ++s) {
+      const size_t at = size_t(v) * BlendWeights::kSlots + size_t(s);
+      if (w.weight[at] > 0 && w.region[at] < K) acc[w.region[at]] += f * w.weight[at];
+    }
+  };
+  if (l.vertex >= 0)
+    add(l.vertex, 1.0);
+  else
+    for (int k = 0; k < 3; ++k) add(F(l.face, k), l.barycentric[k]);
+  for (const auto& [r, x] : acc) {
+    b.regions.push_back(r);
+    b.weights.push_back(x);
+  }
+  return b;
+}
+
+}  // namespace
+
+Stylizer::Stylizer(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
+                   const std::map<std::string, Landmark>& landmarks,
+                   const AbstractionOptions& abstraction_options,
+                   const PyramidOptions& pyramid_options)
+    : V_(V), F_(F), landmarks_(landmarks) {
+  auto t0 = Clock::now();
+  check_arrays(V_, F_);
+  if (int(labels.size()) != int(F_.rows()))
+    throw InputError("got " + std::to_string(labels.size()) + " region labels for " +
+                     std::to_string(F_.rows()) + " faces: give one label per (triangulated) face");
+  topo_ = std::make_unique<SurfaceTopology>(F_, int(V_.rows()));
+  const MeshReport report = analyze_mesh(V_, F_, *topo_);
+  // The stylized area must be manifold: no non-manifold edge or vertex may touch a region.
+  int bad_edges = 0, bad_vertices = 0;
+  for (size_t e = 0; e < topo_->edges.size(); ++e)
+    if (topo_->edge_face_count(int(e)) > 2)
+      for (int i = topo_->edge_face_offsets[e]; i < topo_->edge_face_offsets[e + 1]; ++i)
+        if (labels[size_t(topo_->edge_faces[size_t(i)])] >= 0) {
+          ++bad_edges;
+          break;
+        }
+  for (int v : report.nonmanifold_vertex_ids)
+    for (int i = topo_->vertex_face_offsets[size_t(v)];
+         i < topo_->vertex_face_offsets[size_t(v) + 1]; ++i)
+      if (labels[size_t(topo_->vertex_faces[size_t(i)])] >= 0) {
+        ++bad_vertices;
+        break;
+      }
+  if (bad_edges || bad_vertices)
+    throw InputError("the area to stylize is not manifold (" + std::to_string(bad_edges) +
+                     " non-manifold edges, " + std::to_string(bad_vertices) +
+                     " non-manifold vertices): merge or delete those faces first (in Blender: "
+                     "Select > Select All by Trait > Non Manifold), or label them -1");
+  warnings_ = report.warnings();
+  setup_seconds["topology"] = since(t0);
+
+  t0 = Clock::now();
+  abstraction_ = std::make_unique<Abstraction>(
+      build_abstraction(V_, F_, *topo_, labels, abstraction_options));
+  warnings_.insert(warnings_.end(), abstraction_->warnings.begin(), abstraction_->warnings.end());
+  setup_seconds["abstraction"] = since(t0);
+  const int K = abstraction_->graph.region_count;
+
+  t0 = Clock::now();
+  pyramid_ = std::make_unique<SkinningPyramid>(V_, F_, *topo_, abstraction_->graph.labels, K,
+                                               pyramid_options);
+  setup_seconds["pyramid"] = since(t0);
+  t0 = Clock::now();
+  smoothing_ = std::make_unique<SmoothingField>(V_, F_, *topo_, abstraction_->graph);
+  setup_seconds["smoothing_field"] = since(t0);
+
+  t0 = Clock::now();
+  border_smoothing_.assign(smoothing_->borders().size(), std::nan(""));
+  region_planarize_.assign(size_t(K), std::nan(""));
+  field_.assign(size_t(V_.rows()), float(params_.smoothing));
+  std::vector<double> values(smoothing_->borders().size(), params_.smoothing);
+  smoothing_->set_all(values, field_);
+  pyramid_->interpolate(field_, blend_weights_);
+  weights_dirty_ = false;
+
+  // Lanteri constraints from the landmarks present, through the weights at the default smoothing.
+  measures_ = lanteri_measures(landmarks_);
+  std::vector<LanteriConstraint> constraints;
+  for (const auto& m : measures_) {
+    LanteriConstraint c;
+    c.kind = m.kind;
+    c.a = blend_at(landmarks_.at(m.a), V_, F_, blend_weights_, K);
+    if (!m.b.empty()) c.b = blend_at(landmarks_.at(m.b), V_, F_, blend_weights_, K);
+    constraints.push_back(std::move(c));
+  }
+  solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints));
+  transforms_.assign(size_t(K) + 1, Affine{});
+  out_.resize(V_.rows(), 3);
+  setup_seconds["solver"] = since(t0);
+}
+
+void Stylizer::set_params(const StyleParams& p) {
+  const auto& a = params_.coarse;
+  const auto& b = p.coarse;
+  if (a.exaggeration != b.exaggeration || a.planarity != b.planarity || a.area != b.area ||
+      a.edge != b.edge || a.vertex != b.vertex || a.normal != b.normal || a.lanteri != b.lanteri ||
+      a.lanteri_weight != b.lanteri_weight)
+    solve_dirty_ = true;
+  if (p.planarize != params_.planarize) transforms_dirty_ = true;
+  if (p.smoothing != params_.smoothing) {
+    weights_dirty_ = true;
+    many_borders_dirty_ = true;
+  }
+  params_ = p;
+}
+
+void Stylizer::set_border(int i, int j, double exaggeration_scale, double smoothing) {
+  if (!std::isnan(exaggeration_scale)) {
+    const auto& adj = abstraction_->graph.adjacency;
+    int pair = -1;
+    for (size_t p = 0; p < adj.size(); ++p)
+      if ((adj[p].i == i && adj[p].j == j) || (adj[p].i == j && adj[p].j == i)) pair = int(p);
+    if (pair < 0)
+      throw InputError("regions " + std::to_string(i) + " and " + std::to_string(j) +
+                       " do not share a border");
+    solver_->set_border_scale(pair, exaggeration_scale);
+    solve_dirty_ = true;
+  }
+  const int b = smoothing_->border_index(i, j);
+  if (b < 0) {
+    if (!std::isnan(smoothing))
+      throw InputError("regions " + std::to_string(i) + " and " + std::to_string(j) +
+                       " do not share a border to smooth");
+    return;
+  }
+  const double old = border_smoothing_[size_t(b)];
+  if ((std::isnan(old) && std::isnan(smoothing)) || old == smoothing) return;
+  border_smoothing_[size_t(b)] = smoothing;
+  if (weights_dirty_ && dirty_border_ != b) many_borders_dirty_ = true;
+  weights_dirty_ = true;
+  dirty_border_ = b;
+}
+
+void Stylizer::set_region(int r, double planarize) {
+  if (r < 0 || r >= int(region_planarize_.size()))
+    throw InputError("there is no region " + std::to_string(r));
+  region_planarize_[size_t(r)] = planarize;
+  transforms_dirty_ = true;
+}
+
+void Stylizer::refresh_transforms() {
+  const int K = abstraction_->graph.region_count;
+  const auto n1 = solver_->current_normals();
+  const auto c1 = solver_->current_centroids();
+  const auto& n0 = solver_->rest_normals();
+  const auto& c0 = solver_->rest_centroids();
+  for (int r = 0; r < K; ++r) {
+    double mu = std::isnan(region_planarize_[size_t(r)]) ? params_.planarize
+                                                         : region_planarize_[size_t(r)];
+    mu = std::clamp(mu, 0.0, 1.0);
+    transforms_[size_t(r)] =
+        region_transform(n0[size_t(r)], c0[size_t(r)], n1[size_t(r)], c1[size_t(r)], mu,
+                         abstraction_->plane_normal.row(r), abstraction_->plane_centroid.row(r));
+  }
+  transforms_[size_t(K)] = Affine{};
+}
+
+void Stylizer::blend() {
+  const int nV = int(V_.rows());
+  constexpr int S = BlendWeights::kSlots;
+  const uint16_t* reg = blend_weights_.region.data();
+  const float* wt = blend_weights_.weight.data();
+  const Affine* T = transforms_.data();
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < nV; ++v) {
+    const Eigen::Vector3d x = V_.row(v);
+    Eigen::Vector3d y = Eigen::Vector3d::Zero();
+    for (int s = 0; s < S; ++s) {
+      const float w = wt[size_t(v) * S + size_t(s)];
+      if (w == 0.0f) continue;
+      const Affine& t = T[reg[size_t(v) * S + size_t(s)]];
+      y += double(w) * (t.A * x + t.b);
+    }
+    out_.row(v) = y.cast<float>();
+  }
+}
+
+const MatrixX3f& Stylizer::update() {
+  const auto t_start = Clock::now();
+  timings_ = {};
+  last_solved_ = false;
+  last_domains_ = 0;
+  bool changed = false;
+  if (solve_dirty_) {
+    auto t0 = Clock::now();
+    solver_->set_weights(params_.coarse);
+    last_solve_ = solver_->solve();
+    solve_dirty_ = false;
+    transforms_dirty_ = true;
+    last_solved_ = true;
+    timings_.solve = since(t0);
+  }
+  if (weights_dirty_) {
+    auto t0 = Clock::now();
+    std::vector<double> values(border_smoothing_.size());
+    for (size_t b = 0; b < values.size(); ++b)
+      values[b] = std::isnan(border_smoothing_[b]) ? params_.smoothing : border_smoothing_[b];
+    if (!many_borders_dirty_ && dirty_border_ >= 0) {
+      const auto vertices = smoothing_->update_border(dirty_border_, values, field_, &last_domains_);
+      pyramid_->interpolate(field_, vertices, blend_weights_);
+    } else {
+      smoothing_->set_all(values, field_);
+      pyramid_->interpolate(field_, blend_weights_);
+      last_domains_ = abstraction_->graph.region_count + 1;
+    }
+    weights_dirty_ = many_borders_dirty_ = false;
+    dirty_border_ = -1;
+    changed = true;
+    timings_.weights = since(t0);
+  }
+  if (transforms_dirty_) {
+    refresh_transforms();
+    transforms_dirty_ = false;
+    changed = true;
+  }
+  if (changed) {
+    auto t0 = Clock::now();
+    blend();
+    timings_.blend = since(t0);
+  }
+  timings_.total = since(t_start);
+  return out_;
+}
+
+std::vector<double> Stylizer::measure(const MatrixX3d& P) const {
+  std::vector<double> out;
+  for (const auto& m : measures_) {
+    const Vec3 a = landmark_position(P, F_, landmarks_.at(m.a));
+    if (m.kind == LanteriKind::Absolute) {
+      out.push_back((a - landmark_position(V_, F_, landmarks_.at(m.a))).norm());
+      continue;
+    }
+    const Vec3 b = landmark_position(P, F_, landmarks_.at(m.b));
+    out.push_back((a - b).norm());
+  }
+  return out;
+}
+
+std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
+  std::vector<double> out;
+  double scale = 0;
+  int n = 0;
+  for (const auto& m : measures_)
+    if (m.kind != LanteriKind::Absolute) {
+      scale += (landmark_position(V_, F_, landmarks_.at(m.a)) -
+                landmark_position(V_, F_, landmarks_.at(m.b))).norm();
+      ++n;
+    }
+  scale = n ? scale / n : bounding_box_diagonal(V_);
+  for (const auto& m : measures_) {
+    const Vec3 a0 = landmark_position(V_, F_, landmarks_.at(m.a));
+    const Vec3 a1 = landmark_position(P, F_, landmarks_.at(m.a));
+    if (m.kind == LanteriKind::Absolute) {
+      out.push_back((a1 - a0).norm() / scale);
+      continue;
+    }
+    const Vec3 b0 = landmark_position(V_, F_, landmarks_.at(m.b));
+    const Vec3 b1 = landmark_position(P, F_, landmarks_.at(m.b));
+    if (m.kind == LanteriKind::RelativePosition)
+      out.push_back(((a1 - b1) - (a0 - b0)).norm() / (a0 - b0).norm());
+    else
+      out.push_back(std::abs((a1 - b1).norm() - (a0 - b0).norm()) / (a0 - b0).norm());
+  }
+  return out;
+}
+
+size_t Stylizer::bytes() const {
+  const size_t nV = size_t(V_.rows());
+  return pyramid_->bytes() + smoothing_->bytes() + field_.size() * 4 +
+         blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 + nV * 12 /*out*/ +
+         nV * 24 /*V copy*/ + size_t(F_.rows()) * 12 /*F copy*/;
+}
+
+MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
+                  const StyleParams& params, const std::map<std::string, Landmark>& landmarks) {
+  Stylizer s(V, F, labels, landmarks);
+  s.set_params(params);
+  return s.update().cast<double>();
+}
+
+}  // namespace lanteri

@@ -1,0 +1,109 @@
+// The interactive stylizer: set up once from a mesh, its region labels and optional landmarks,
+// then update() many times as the artist moves sliders (paper Sections 4.2-4.4). After
+// geometry-central's pattern: `stylize()` is the one-off call, `Stylizer` caches the set-up.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "abstraction/abstraction.h"
+#include "stylization/coarse_solve.h"
+#include "stylization/lanteri_constraints.h"
+#include "transfer/skinning_pyramid.h"
+#include "transfer/smoothing_field.h"
+
+namespace lanteri {
+
+using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// Every control the artist has. Global values; per-border and per-region values live in the
+// Stylizer (set_border / set_region).
+struct StyleParams {
+  CoarseWeights coarse;    // lambda_d (exaggeration), lambda_f, regularization, Lanteri
+  double planarize = 0.0;  // mu in [0, 1]: 1 flattens each region onto its plane
+  double smoothing = 1.0;  // s: pyramid level in [0, levels - 1]
+};
+
+struct UpdateTimings {
+  double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
+};
+
+class Stylizer {
+ public:
+  // V  #V by 3, F  #F by 3, labels  #F region per face (-1 = outside).
+  Stylizer(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
+           const std::map<std::string, Landmark>& landmarks = {},
+           const AbstractionOptions& abstraction_options = {},
+           const PyramidOptions& pyramid_options = {});
+
+  void set_params(const StyleParams& p);
+  const StyleParams& params() const { return params_; }
+  // Per-border controls for regions i, j (j may be kOutside for smoothing): exaggeration scale
+  // s_ij (NaN leaves it) and smoothing (NaN = follow the global value).
+  void set_border(int i, int j, double exaggeration_scale, double smoothing);
+  // Per-region planarization mu_r (NaN = follow the global value).
+  void set_region(int r, double planarize);
+
+  // Full-resolution positions in the input's vertex order. The buffer is owned by the Stylizer
+  // and rewritten by the next update().
+  const MatrixX3f& update();
+
+  const Abstraction& abstraction() const { return *abstraction_; }
+  const CoarseSolver& solver() const { return *solver_; }
+  const SolveReport& last_solve() const { return last_solve_; }
+  const UpdateTimings& last_timings() const { return timings_; }
+  int last_smoothing_domains() const { return last_domains_; }  // regions re-evaluated
+  bool last_update_solved() const { return last_solved_; }
+  const SkinningPyramid& pyramid() const { return *pyramid_; }
+  const std::vector<float>& smoothing_field() const { return field_; }
+  const std::vector<LanteriMeasure>& measures() const { return measures_; }
+  const std::map<std::string, Landmark>& landmarks() const { return landmarks_; }
+  // The measurements' values on a set of positions: distances, or positions' offsets (3 values).
+  std::vector<double> measure(const MatrixX3d& positions) const;
+  // Relative change of each measurement from the input: |d' - d| / d for distances and offsets,
+  // displacement / (mean measured distance) for absolute positions.
+  std::vector<double> measure_changes(const MatrixX3d& positions) const;
+  const std::vector<Affine>& transforms() const { return transforms_; }  // K + 1 (outside last)
+  size_t bytes() const;  // memory held for updates
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  std::map<std::string, double> setup_seconds;
+
+ private:
+  void refresh_transforms();
+  void blend();
+
+  MatrixX3d V_;
+  MatrixX3i F_;
+  std::unique_ptr<SurfaceTopology> topo_;
+  std::unique_ptr<Abstraction> abstraction_;
+  std::unique_ptr<SkinningPyramid> pyramid_;
+  std::unique_ptr<SmoothingField> smoothing_;
+  std::unique_ptr<CoarseSolver> solver_;
+  std::map<std::string, Landmark> landmarks_;
+  std::vector<LanteriMeasure> measures_;
+  std::vector<std::string> warnings_;
+
+  StyleParams params_;
+  std::vector<double> border_smoothing_;   // per smoothing border, NaN = global
+  std::vector<double> region_planarize_;   // per region, NaN = global
+  bool solve_dirty_ = true, weights_dirty_ = true, transforms_dirty_ = true;
+  int dirty_border_ = -1;  // the one border whose smoothing changed, or -1 for all
+  bool many_borders_dirty_ = false;
+
+  std::vector<float> field_;
+  BlendWeights blend_weights_;
+  std::vector<Affine> transforms_;
+  MatrixX3f out_;
+  SolveReport last_solve_;
+  UpdateTimings timings_;
+  int last_domains_ = 0;
+  bool last_solved_ = false;
+};
+
+// One-off: stylize with the given parameters and return the positions.
+MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
+                  const StyleParams& params, const std::map<std::string, Landmark>& landmarks = {});
+
+}  // namespace lanteri

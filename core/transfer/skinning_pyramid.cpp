@@ -1,0 +1,228 @@
+#include "transfer/skinning_pyramid.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace lanteri {
+
+SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
+                                 const SurfaceTopology& topo, const std::vector<int>& labels,
+                                 int K, const PyramidOptions& options)
+    : K_(K) {
+  const int nV = int(V.rows());
+  const int L = std::max(1, options.levels);
+  // Iterations per level from the wanted radius: n Jacobi sweeps spread a weight over about
+  // sqrt(n) rings, so n_1 = (radius / mean edge)^2, doubling per level.
+  const FaceGeometry geom = face_geometry(V, F);
+  double edge_sum = 0;
+  for (const auto& e : topo.edges) edge_sum += (V.row(e[0]) - V.row(e[1])).norm();
+  const double mean_edge = topo.edges.empty() ? 1.0 : edge_sum / double(topo.edges.size());
+  const double radius = options.first_radius * std::sqrt(geom.area.sum());
+  const int n1 = std::max(1, int(std::lround(std::pow(radius / std::max(mean_edge, 1e-300), 2))));
+  iterations_.assign(size_t(L), 0);
+  for (int l = 1; l < L; ++l)
+    iterations_[size_t(l)] = std::min(options.max_iterations, n1 << (l - 1));
+
+  // Which domains (regions, and K = outside) each vertex's faces belong to, and how much.
+  const int D = K + 1;
+  std::vector<std::vector<int>> domain_vertices(static_cast<size_t>(D));
+  {
+    std::vector<int> last(size_t(D), -1);
+    for (int v = 0; v < nV; ++v)
+      for (int i = topo.vertex_face_offsets[size_t(v)]; i < topo.vertex_face_offsets[size_t(v) + 1];
+           ++i) {
+        const int l = labels[size_t(topo.vertex_faces[size_t(i)])];
+        const int d = l < 0 ? K : l;
+        if (last[size_t(d)] != v) {
+          last[size_t(d)] = v;
+          domain_vertices[size_t(d)].push_back(v);
+        }
+      }
+  }
+  // Entries (vertex, weight) per level per domain, filled in parallel over domains.
+  struct Entry {
+    int vertex;
+    float weight;
+  };
+  std::vector<std::vector<std::vector<Entry>>> entries(
+      static_cast<size_t>(L), std::vector<std::vector<Entry>>(static_cast<size_t>(D)));
+  const auto& nbr_off = topo.vertex_vertex_offsets;
+  const auto& nbr = topo.vertex_vertices;
+#pragma omp parallel
+  {
+    std::vector<float> cur(size_t(nV), 0.0f), nxt(size_t(nV), 0.0f);
+    std::vector<char> active_flag(size_t(nV), 0);
+    std::vector<int> active, touched;
+#pragma omp for schedule(dynamic, 1)
+    for (int d = 0; d < D; ++d) {
+      const auto& verts = domain_vertices[size_t(d)];
+      if (verts.empty()) continue;
+      active.clear();
+      for (int v : verts) {
+        const int b = topo.vertex_face_offsets[size_t(v)], e = topo.vertex_face_offsets[size_t(v) + 1];
+        int mine = 0;
+        for (int i = b; i < e; ++i) {
+          const int l = labels[size_t(topo.vertex_faces[size_t(i)])];
+          mine += (l < 0 ? K : l) == d;
+        }
+        cur[size_t(v)] = nxt[size_t(v)] = float(mine) / float(e - b);
+        if (mine != e - b && !active_flag[size_t(v)]) {  // a border vertex
+          active_flag[size_t(v)] = 1;
+          active.push_back(v);
+        }
+      }
+      // Level 0 entries.
+      for (int v : verts) entries[0][size_t(d)].push_back({v, cur[size_t(v)]});
+      // Grow the active band by one ring per sweep: only there can values change.
+      size_t frontier_begin = 0;
+      int done = 0;
+      for (int l = 1; l < L; ++l) {
+        for (; done < iterations_[size_t(l)]; ++done) {
+          const size_t frontier_end = active.size();
+          for (size_t i = frontier_begin; i < frontier_end; ++i) {
+            const int v = active[i];
+            for (int j = nbr_off[size_t(v)]; j < nbr_off[size_t(v) + 1]; ++j) {
+              const int u = nbr[size_t(j)];
+              if (!active_flag[size_t(u)]) {
+                active_flag[size_t(u)] = 1;
+                active.push_back(u);
+              }
+            }
+          }
+          frontier_begin = frontier_end;
+          for (int v : active) {
+            const int b = nbr_off[size_t(v)], e = nbr_off[size_t(v) + 1];
+            if (b == e) continue;
+            float sum = 0;
+            for (int j = b; j < e; ++j) sum += cur[size_t(nbr[size_t(j)])];
+            nxt[size_t(v)] = sum / float(e - b);
+          }
+          for (int v : active) cur[size_t(v)] = nxt[size_t(v)];
+        }
+        // Record: every vertex of the domain and of the band that still has weight.
+        auto& out = entries[size_t(l)][size_t(d)];
+        for (int v : verts)
+          if (!active_flag[size_t(v)] && cur[size_t(v)] >= options.drop_below)
+            out.push_back({v, cur[size_t(v)]});
+        for (int v : active)
+          if (cur[size_t(v)] >= options.drop_below) out.push_back({v, cur[size_t(v)]});
+      }
+      // Reset what this domain touched.
+      for (int v : verts) cur[size_t(v)] = nxt[size_t(v)] = 0.0f;
+      for (int v : active) {
+        cur[size_t(v)] = nxt[size_t(v)] = 0.0f;
+        active_flag[size_t(v)] = 0;
+      }
+    }
+  }
+  // Assemble each level's CSR and renormalize what the drop removed.
+  levels_.resize(size_t(L));
+  for (int l = 0; l < L; ++l) {
+    SparseWeights& w = levels_[size_t(l)];
+    w.offsets.assign(size_t(nV) + 1, 0);
+    for (int d = 0; d < D; ++d)
+      for (const auto& e : entries[size_t(l)][size_t(d)]) ++w.offsets[size_t(e.vertex) + 1];
+    // Loose vertices get the outside weight 1 (they never move).
+    for (int v = 0; v < nV; ++v)
+      if (topo.vertex_face_offsets[size_t(v)] == topo.vertex_face_offsets[size_t(v) + 1])
+        ++w.offsets[size_t(v) + 1];
+    std::partial_sum(w.offsets.begin(), w.offsets.end(), w.offsets.begin());
+    w.region.resize(w.offsets.back());
+    w.weight.resize(w.offsets.back());
+    std::vector<uint32_t> cursor(w.offsets.begin(), w.offsets.end() - 1);
+    for (int d = 0; d < D; ++d) {
+      for (const auto& e : entries[size_t(l)][size_t(d)]) {
+        const uint32_t at = cursor[size_t(e.vertex)]++;
+        w.region[at] = uint16_t(d);
+        w.weight[at] = e.weight;
+      }
+      std::vector<Entry>().swap(entries[size_t(l)][size_t(d)]);
+    }
+    for (int v = 0; v < nV; ++v) {
+      if (topo.vertex_face_offsets[size_t(v)] == topo.vertex_face_offsets[size_t(v) + 1]) {
+        const uint32_t at = cursor[size_t(v)]++;
+        w.region[at] = uint16_t(K);
+        w.weight[at] = 1.0f;
+      }
+      float sum = 0;
+      for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) sum += w.weight[i];
+      if (sum > 0)
+        for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i)
+          w.weight[i] /= sum;
+    }
+  }
+}
+
+size_t SkinningPyramid::bytes() const {
+  size_t b = 0;
+  for (const auto& l : levels_) b += l.bytes();
+  return b;
+}
+
+void SkinningPyramid::interpolate_vertex(int v, float s, BlendWeights& out) const {
+  const int L = levels();
+  s = std::clamp(s, 0.0f, float(L - 1));
+  const int l0 = std::min(int(s), L - 1);
+  const int l1 = std::min(l0 + 1, L - 1);
+  const float t = s - float(l0);
+  constexpr int S = BlendWeights::kSlots;
+  // Merge the two levels' lists (each a handful of regions).
+  uint16_t reg[32];
+  float wt[32];
+  int n = 0;
+  auto add = [&](int level, float factor) {
+    const SparseWeights& w = levels_[size_t(level)];
+    for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) {
+      int k = 0;
+      while (k < n && reg[k] != w.region[i]) ++k;
+      if (k == n) {
+        if (n == 32) continue;
+        reg[n] = w.region[i];
+        wt[n++] = 0.0f;
+      }
+      wt[k] += factor * w.weight[i];
+    }
+  };
+  add(l0, 1.0f - t);
+  if (t > 0 && l1 != l0) add(l1, t);
+  // Keep the S largest.
+  for (int a = 0; a < std::min(n, S); ++a) {
+    int best = a;
+    for (int b = a + 1; b < n; ++b)
+      if (wt[b] > wt[best]) best = b;
+    std::swap(wt[a], wt[best]);
+    std::swap(reg[a], reg[best]);
+  }
+  float sum = 0;
+  for (int a = 0; a < std::min(n, S); ++a) sum += wt[a];
+  for (int a = 0; a < S; ++a) {
+    const size_t at = size_t(v) * S + size_t(a);
+    if (a < n && sum > 0) {
+      out.region[at] = reg[a];
+      out.weight[at] = wt[a] / sum;
+    } else {
+      out.region[at] = uint16_t(K_);
+      out.weight[at] = 0.0f;
+    }
+  }
+}
+
+void SkinningPyramid::interpolate(const std::vector<float>& s, BlendWeights& out) const {
+  const int nV = int(s.size());
+  out.region.resize(size_t(nV) * BlendWeights::kSlots);
+  out.weight.resize(size_t(nV) * BlendWeights::kSlots);
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < nV; ++v) interpolate_vertex(v, s[size_t(v)], out);
+}
+
+void SkinningPyramid::interpolate(const std::vector<float>& s, const std::vector<int>& vertices,
+                                  BlendWeights& out) const {
+  const int n = int(vertices.size());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) interpolate_vertex(vertices[size_t(i)], s[size_t(vertices[size_t(i)])], out);
+}
+
+}  // namespace lanteri

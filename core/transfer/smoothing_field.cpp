@@ -1,0 +1,202 @@
+#include "transfer/smoothing_field.h"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <map>
+
+namespace lanteri {
+
+SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
+                               const RegionGraph& graph)
+    : K_(graph.region_count) {
+  const int nV = int(V.rows());
+  const int D = K_ + 1;  // domain K is the outside faces
+  auto domain_of_side = [&](int side) { return side == kOutside ? K_ : side; };
+  std::map<std::pair<int, int>, int> index;
+  // Per vertex: the borders it lies on (for the Dirichlet value) per domain.
+  std::vector<std::vector<int>> vertex_borders(static_cast<size_t>(nV));
+  for (const auto& b : graph.borders) {
+    if (b.other == kOpenBoundary) continue;
+    auto [it, inserted] = index.emplace(std::make_pair(b.region, b.other), int(borders_.size()));
+    if (inserted) {
+      borders_.push_back({b.region, b.other});
+      border_domains_.push_back({domain_of_side(b.region), domain_of_side(b.other)});
+    }
+    for (int v : b.vertices) {
+      auto& list = vertex_borders[size_t(v)];
+      if (std::find(list.begin(), list.end(), it->second) == list.end()) list.push_back(it->second);
+    }
+  }
+  border_dirichlet_.resize(borders_.size());
+  std::vector<int> dirichlet_id(size_t(nV), -1);
+  for (int v = 0; v < nV; ++v)
+    if (!vertex_borders[size_t(v)].empty()) {
+      dirichlet_id[size_t(v)] = int(dirichlet_vertex_.size());
+      for (int b : vertex_borders[size_t(v)]) border_dirichlet_[size_t(b)].push_back(int(dirichlet_vertex_.size()));
+      dirichlet_vertex_.push_back(v);
+      dirichlet_borders_.push_back(vertex_borders[size_t(v)]);
+    }
+
+  // Faces per domain.
+  std::vector<std::vector<int>> domain_faces(static_cast<size_t>(D));
+  for (int f = 0; f < int(F.rows()); ++f) {
+    const int l = graph.labels[size_t(f)];
+    domain_faces[size_t(l < 0 ? K_ : l)].push_back(f);
+  }
+  domains_.resize(size_t(D));
+  std::vector<int> local(size_t(nV), -1);
+#pragma omp parallel for schedule(dynamic, 1) firstprivate(local)
+  for (int d = 0; d < D; ++d) {
+    Domain& dom = domains_[size_t(d)];
+    const auto& faces = domain_faces[size_t(d)];
+    if (faces.empty()) continue;
+    for (size_t b = 0; b < borders_.size(); ++b)
+      if (border_domains_[b][0] == d || border_domains_[b][1] == d) dom.border_ids.push_back(int(b));
+    // Interior = domain vertices not on one of this domain's borders.
+    std::vector<int> boundary_local;  // dirichlet vertices of this domain
+    std::vector<int> verts;
+    for (int f : faces)
+      for (int k = 0; k < 3; ++k) verts.push_back(F(f, k));
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    auto on_own_border = [&](int v) {
+      const int id = dirichlet_id[size_t(v)];
+      if (id < 0) return false;
+      for (int b : dirichlet_borders_[size_t(id)])
+        if (border_domains_[size_t(b)][0] == d || border_domains_[size_t(b)][1] == d) return true;
+      return false;
+    };
+    for (int v : verts) {
+      if (on_own_border(v)) {
+        local[size_t(v)] = -2 - int(boundary_local.size());
+        boundary_local.push_back(v);
+      } else {
+        local[size_t(v)] = int(dom.interior.size());
+        dom.interior.push_back(v);
+      }
+    }
+    const int n = int(dom.interior.size());
+    const int nb = int(dom.border_ids.size());
+    if (n == 0 || nb == 0) {
+      dom.phi.resize(n, nb);
+      dom.phi.setZero();
+      for (int v : verts) local[size_t(v)] = -1;
+      continue;
+    }
+    // Cotangent Laplacian over the domain's faces: L_II phi_I = -L_IB phi_B.
+    std::vector<Eigen::Triplet<double>> ii;
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, nb);
+    std::vector<double> diagonal(size_t(n), 0.0);
+    // Dirichlet value of a boundary vertex for border column c: its share among the domain's
+    // own borders it lies on.
+    auto boundary_value = [&](int v, int column) {
+      const int id = dirichlet_id[size_t(v)];
+      int own = 0, hit = 0;
+      for (int b : dirichlet_borders_[size_t(id)])
+        if (border_domains_[size_t(b)][0] == d || border_domains_[size_t(b)][1] == d) {
+          ++own;
+          hit += b == dom.border_ids[size_t(column)];
+        }
+      return own ? double(hit) / double(own) : 0.0;
+    };
+    for (int f : faces) {
+      for (int k = 0; k < 3; ++k) {
+        const int i = F(f, k), j = F(f, (k + 1) % 3), o = F(f, (k + 2) % 3);
+        const Vec3 a = V.row(i) - V.row(o), b = V.row(j) - V.row(o);
+        const double cross = a.cross(b).norm();
+        if (!(cross > 1e-300)) continue;
+        const double w = std::clamp(0.5 * a.dot(b) / cross, -1e3, 1e3);  // 1/2 cot at o
+        const int li = local[size_t(i)], lj = local[size_t(j)];
+        for (auto [p, q, lp, lq] : {std::array<int, 4>{i, j, li, lj}, std::array<int, 4>{j, i, lj, li}}) {
+          (void)p;
+          if (lp < 0) continue;
+          diagonal[size_t(lp)] += w;
+          if (lq >= 0)
+            ii.emplace_back(lp, lq, -w);
+          else
+            for (int c = 0; c < nb; ++c) rhs(lp, c) += w * boundary_value(q, c);
+        }
+      }
+    }
+    double mean_diag = 0;
+    for (double x : diagonal) mean_diag += std::abs(x);
+    mean_diag = n ? mean_diag / n : 1.0;
+    for (int i = 0; i < n; ++i) ii.emplace_back(i, i, diagonal[size_t(i)] + 1e-9 * mean_diag);
+    Eigen::SparseMatrix<double> L(n, n);
+    L.setFromTriplets(ii.begin(), ii.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
+    Eigen::MatrixXd phi = solver.info() == Eigen::Success ? Eigen::MatrixXd(solver.solve(rhs))
+                                                          : Eigen::MatrixXd::Zero(n, nb);
+    dom.phi = phi.cwiseMax(0.0).cwiseMin(1.0).cast<float>();
+    for (int v : verts) local[size_t(v)] = -1;
+  }
+}
+
+int SmoothingField::border_index(int region, int other) const {
+  for (size_t b = 0; b < borders_.size(); ++b)
+    if ((borders_[b].region == region && borders_[b].other == other) ||
+        (borders_[b].region == other && borders_[b].other == region))
+      return int(b);
+  return -1;
+}
+
+void SmoothingField::evaluate_domain(int d, const std::vector<double>& values,
+                                     std::vector<float>& field) const {
+  const Domain& dom = domains_[size_t(d)];
+  const int nb = int(dom.border_ids.size());
+  if (nb == 0) return;
+  Eigen::VectorXf s(nb);
+  for (int c = 0; c < nb; ++c) s[c] = float(values[size_t(dom.border_ids[size_t(c)])]);
+  // Harmonic weights sum to 1 where the domain is connected to its borders; renormalize so a
+  // constant value stays exactly constant.
+  for (size_t i = 0; i < dom.interior.size(); ++i) {
+    const auto row = dom.phi.row(Eigen::Index(i));
+    const float total = row.sum();
+    field[size_t(dom.interior[i])] = total > 1e-6f ? row.dot(s) / total : s.mean();
+  }
+}
+
+void SmoothingField::set_all(const std::vector<double>& values, std::vector<float>& field) const {
+  for (size_t i = 0; i < dirichlet_vertex_.size(); ++i) {
+    double sum = 0;
+    for (int b : dirichlet_borders_[i]) sum += values[size_t(b)];
+    field[size_t(dirichlet_vertex_[i])] = float(sum / double(dirichlet_borders_[i].size()));
+  }
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int d = 0; d < int(domains_.size()); ++d) evaluate_domain(d, values, field);
+}
+
+std::vector<int> SmoothingField::update_border(int b, const std::vector<double>& values,
+                                               std::vector<float>& field,
+                                               int* domains_touched) const {
+  std::vector<int> changed;
+  for (int i : border_dirichlet_[size_t(b)]) {
+    double sum = 0;
+    for (int c : dirichlet_borders_[size_t(i)]) sum += values[size_t(c)];
+    field[size_t(dirichlet_vertex_[size_t(i)])] = float(sum / double(dirichlet_borders_[size_t(i)].size()));
+    changed.push_back(dirichlet_vertex_[size_t(i)]);
+  }
+  int touched = 0;
+  for (int d : border_domains_[size_t(b)]) {
+    if (d < 0 || d >= int(domains_.size())) continue;
+    ++touched;
+    evaluate_domain(d, values, field);
+    changed.insert(changed.end(), domains_[size_t(d)].interior.begin(),
+                   domains_[size_t(d)].interior.end());
+  }
+  if (domains_touched) *domains_touched = touched;
+  return changed;
+}
+
+size_t SmoothingField::bytes() const {
+  size_t b = 0;
+  for (const auto& d : domains_)
+    b += d.interior.size() * 4 + size_t(d.phi.size()) * 4 + d.border_ids.size() * 4;
+  b += dirichlet_vertex_.size() * 4;
+  for (const auto& l : dirichlet_borders_) b += l.size() * 4 + 24;
+  for (const auto& l : border_dirichlet_) b += l.size() * 4 + 24;
+  return b;
+}
+
+}  // namespace lanteri
