@@ -1,0 +1,46 @@
+"""Lanteri: sculptural stylization of 3D head scans.
+
+Outside Blender this is a plain Python package (``import lanteri``); inside Blender the same
+package is the add-on, and ``register()`` loads the ``blender`` subpackage, the only place that
+imports ``bpy``.
+"""
+
+bl_info = {
+    "name": "Lanteri",
+    "author": "Lanteri developers",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "View3D > Sidebar > Lanteri",
+    "description": "Sculptural stylization: exaggerate the planes of the head",
+    "category": "Mesh",
+}
+
+try:
+    from .api import (  # noqa: F401
+        LANDMARK_NAMES,
+        Abstraction,
+        InputError,
+        Stylizer,
+        abstract,
+        builtin_head,
+        check_mesh,
+        load_mesh,
+        save_mesh,
+        segment_vsa,
+    )
+
+    CORE_ERROR = None
+except ImportError as error:  # the native core is missing or built for another Python
+    CORE_ERROR = error
+
+
+def register():
+    from . import blender
+
+    blender.register()
+
+
+def unregister():
+    from . import blender
+
+    blender.unregister()

@@ -1,0 +1,161 @@
+"""Lanteri's Python API: numpy in, numpy out. No ``bpy`` here.
+
+Shapes follow libigl's notation: ``V`` #V by 3 float64 positions, ``F`` #F by 3 int32 vertex
+indices, ``labels`` #F region per face (-1 = outside, never stylized).
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence, Union
+
+import numpy as np
+
+from . import _core
+
+InputError = _core.InputError
+LANDMARK_NAMES: tuple = tuple(_core.LANDMARK_NAMES)
+Abstraction = _core.Abstraction
+
+
+def _vertices(V) -> np.ndarray:
+    V = np.asarray(V)
+    if V.ndim != 2 or V.shape[1] != 3:
+        raise ValueError(f"V must be #V by 3 vertex positions, got shape {V.shape}")
+    if not np.issubdtype(V.dtype, np.number):
+        raise ValueError(f"V must hold numbers, got dtype {V.dtype}")
+    return np.ascontiguousarray(V, dtype=np.float64)
+
+
+def _faces(F) -> np.ndarray:
+    F = np.asarray(F)
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise ValueError(
+            f"F must be #F by 3 vertex indices (triangles), got shape {F.shape}; "
+            "triangulate polygons first"
+        )
+    if not np.issubdtype(F.dtype, np.integer):
+        raise ValueError(f"F must hold integer vertex indices, got dtype {F.dtype}")
+    if F.size and (F.min() < np.iinfo(np.int32).min or F.max() > np.iinfo(np.int32).max):
+        raise ValueError("F holds indices beyond the int32 range")
+    return np.ascontiguousarray(F, dtype=np.int32)
+
+
+def _labels(labels, F: np.ndarray) -> np.ndarray:
+    labels = np.asarray(labels)
+    if labels.ndim != 1 or labels.shape[0] != F.shape[0]:
+        raise ValueError(
+            f"labels must hold one region per face ({F.shape[0]}), got shape {labels.shape}"
+        )
+    if not np.issubdtype(labels.dtype, np.integer):
+        raise ValueError(f"labels must be integers, got dtype {labels.dtype}")
+    return np.ascontiguousarray(labels, dtype=np.int32)
+
+
+def load_mesh(path: str):
+    """Reads an OBJ, PLY, STL or OFF file: ``(V, F)``; polygons fan-triangulated in file order."""
+    V, F, _ = _core.load_mesh(str(path))
+    return V, F
+
+
+def save_mesh(path: str, V, F, regions=None) -> None:
+    """Writes binary PLY (with an optional per-face int ``region``) or OBJ, by extension."""
+    F = _faces(F)
+    regions = None if regions is None else _labels(regions, F).tolist()
+    _core.save_mesh(str(path), _vertices(V), F, regions)
+
+
+def check_mesh(V, F) -> dict:
+    """Counts what is wrong with a mesh (degenerate faces, non-manifold edges and vertices, parts,
+    loose vertices, flipped orientation); raises InputError for what cannot be used at all."""
+    return _core.check_mesh(_vertices(V), _faces(F))
+
+
+def segment_vsa(V, F, regions: int = 24, seed: int = 0, max_iterations: int = 40) -> np.ndarray:
+    """Variational Shape Approximation (L2,1): #F labels in 0..regions-1, each region connected.
+
+    Deterministic for a given ``seed``; independent of units."""
+    if int(regions) != regions or regions < 1:
+        raise ValueError(f"regions must be a positive whole number, got {regions!r}")
+    return _core.segment_vsa(_vertices(V), _faces(F), int(regions), int(seed), int(max_iterations))
+
+
+def abstract(V, F, labels, chord_tolerance: float = 0.1) -> Abstraction:
+    """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles."""
+    F = _faces(F)
+    return _core.abstract(_vertices(V), F, _labels(labels, F), float(chord_tolerance))
+
+
+def builtin_head(subdivisions: int = 6):
+    """A procedural bust the project makes itself: ``(V, F, landmarks)`` (face along -Y, Z up, cm)."""
+    return _core.builtin_head(int(subdivisions))
+
+
+LandmarkSpec = Union[int, Sequence[float], tuple]
+
+
+def _landmarks(V: np.ndarray, F: np.ndarray, landmarks: Mapping[str, LandmarkSpec] | None):
+    out = {}
+    for name, spec in (landmarks or {}).items():
+        if name not in LANDMARK_NAMES:
+            raise ValueError(f"unknown landmark {name!r}; known: {', '.join(LANDMARK_NAMES)}")
+        if isinstance(spec, (int, np.integer)):
+            if not 0 <= int(spec) < len(V):
+                raise ValueError(f"landmark {name!r}: vertex {spec} is not in the mesh")
+            out[name] = _core.Landmark(name, vertex=int(spec))
+        elif isinstance(spec, tuple) and len(spec) == 2 and np.ndim(spec[1]) == 1:
+            face, bary = spec
+            out[name] = _core.Landmark(name, face=int(face), barycentric=np.asarray(bary, float))
+        else:
+            p = np.asarray(spec, dtype=float)
+            if p.shape != (3,):
+                raise ValueError(
+                    f"landmark {name!r} must be a vertex index, (face, barycentric) or [x, y, z]"
+                )
+            out[name] = _core.landmark_from_point(V, F, name, p)
+    return out
+
+
+class Stylizer:
+    """Set up once, update many times (paper Sections 4.2-4.4).
+
+    ``update()`` returns the full-resolution positions (#V by 3 float32, input vertex order) as a
+    read-only view of the Stylizer's own buffer, rewritten by the next ``update()``: copy it to
+    keep it.
+    """
+
+    def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,
+                 chord_tolerance: float = 0.1, first_radius: float = 0.004, levels: int = 8):
+        V = _vertices(V)
+        F = _faces(F)
+        labels = _labels(labels, F)
+        self._impl = _core.Stylizer(V, F, labels, _landmarks(V, F, landmarks),
+                                    float(chord_tolerance), float(first_radius), int(levels))
+
+    def set_params(self, **params) -> None:
+        """Global controls: exaggeration (lambda_d), planarity (lambda_f), planarize (mu),
+        smoothing (s), lanteri (bool), lanteri_weight, area, edge, vertex, normal."""
+        if "exaggeration" in params and not 0 <= params["exaggeration"] < 3:
+            raise ValueError("exaggeration (lambda_d) must be in [0, 3)")
+        if "planarize" in params and not 0 <= params["planarize"] <= 1:
+            raise ValueError("planarize (mu) must be in [0, 1]")
+        self._impl.set_params(**params)
+
+    @property
+    def params(self) -> dict:
+        return self._impl.params
+
+    def set_border(self, i: int, j: int, exaggeration: float | None = None,
+                   smoothing: float | None = None) -> None:
+        """Per-border controls: exaggeration scale s_ij and smoothing (None keeps / follows global).
+        ``j`` may be -1 for a border with outside faces (smoothing only)."""
+        self._impl.set_border(int(i), int(j), exaggeration, smoothing)
+
+    def set_region(self, r: int, planarize: float | None = None) -> None:
+        """Per-region planarization mu_r (None follows the global value)."""
+        self._impl.set_region(int(r), planarize)
+
+    def update(self) -> np.ndarray:
+        return self._impl.update()
+
+    def __getattr__(self, name):  # read-only views: last_solve, timings, anchors_*, ...
+        return getattr(self._impl, name)

@@ -1,0 +1,55 @@
+#include "bindings.h"
+#include "mesh/builtin.h"
+
+namespace lanteri::bindings {
+
+void bind_mesh(py::module_& m) {
+  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+
+  m.def(
+      "load_mesh",
+      [](const std::string& path) {
+        TriangleMesh mesh = load_mesh(path);
+        return py::make_tuple(mesh.V, mesh.F, mesh.source_polygon);
+      },
+      py::arg("path"), "Reads OBJ/PLY/STL/OFF: (V, F, source_polygon), file vertex order kept.");
+
+  m.def(
+      "save_mesh",
+      [](const std::string& path, VRef V, FRef F, std::optional<std::vector<int>> regions) {
+        save_mesh(path, V, F, regions ? &*regions : nullptr);
+      },
+      py::arg("path"), py::arg("V"), py::arg("F"), py::arg("regions") = py::none());
+
+  m.def(
+      "check_mesh",
+      [](VRef V, FRef F) {
+        check_arrays(V, F);
+        SurfaceTopology topo(F, int(V.rows()));
+        const MeshReport r = analyze_mesh(V, F, topo);
+        py::dict d;
+        d["vertices"] = r.vertices;
+        d["faces"] = r.faces;
+        d["degenerate_faces"] = r.degenerate_faces;
+        d["nonmanifold_edges"] = r.nonmanifold_edges;
+        d["nonmanifold_vertices"] = r.nonmanifold_vertices;
+        d["inconsistent_edges"] = r.inconsistent_edges;
+        d["components"] = r.components;
+        d["loose_vertices"] = r.loose_vertices;
+        d["boundary_edges"] = r.boundary_edges;
+        d["manifold"] = r.manifold();
+        d["warnings"] = r.warnings();
+        return d;
+      },
+      py::arg("V"), py::arg("F"));
+
+  m.def(
+      "builtin_head",
+      [](int subdivisions) {
+        BuiltinHead h = builtin_head(subdivisions);
+        return py::make_tuple(h.V, h.F, h.landmarks);
+      },
+      py::arg("subdivisions") = 6);
+}
+
+}  // namespace lanteri::bindings

@@ -1,0 +1,169 @@
+#include <cmath>
+
+#include "bindings.h"
+#include "stylizer.h"
+
+namespace lanteri::bindings {
+namespace {
+
+std::vector<std::vector<double>> rows(const std::vector<Vec3>& v) {
+  std::vector<std::vector<double>> out;
+  for (const auto& x : v) out.push_back({x[0], x[1], x[2]});
+  return out;
+}
+
+py::dict report_dict(const SolveReport& r) {
+  py::dict d;
+  d["iterations"] = r.iterations;
+  d["seconds"] = r.seconds;
+  d["converged"] = r.converged;
+  d["skipped"] = r.skipped;
+  d["terms"] = r.terms;
+  d["total"] = r.total;
+  return d;
+}
+
+}  // namespace
+
+void bind_stylizer(py::module_& m) {
+  m.attr("LANDMARK_NAMES") = landmark_names();
+
+  py::class_<Landmark>(m, "Landmark")
+      .def(py::init([](const std::string& name, int vertex, int face, const Vec3& bary) {
+             return Landmark{name, vertex, face, bary};
+           }),
+           py::arg("name"), py::arg("vertex") = -1, py::arg("face") = -1,
+           py::arg("barycentric") = Vec3::Zero())
+      .def_readonly("name", &Landmark::name)
+      .def_readonly("vertex", &Landmark::vertex)
+      .def_readonly("face", &Landmark::face)
+      .def_readonly("barycentric", &Landmark::barycentric);
+
+  m.def("landmark_from_point",
+        [](VRef V, FRef F, const std::string& name, const Vec3& p) {
+          return landmark_from_point(V, F, name, p);
+        });
+
+  py::class_<Stylizer>(m, "Stylizer")
+      .def(py::init([](VRef V, FRef F, const std::vector<int>& labels,
+                       const std::map<std::string, Landmark>& landmarks, double chord_tolerance,
+                       double first_radius, int levels) {
+             AbstractionOptions a;
+             a.chord_tolerance = chord_tolerance;
+             PyramidOptions p;
+             p.first_radius = first_radius;
+             p.levels = levels;
+             py::gil_scoped_release release;
+             return std::make_unique<Stylizer>(MatrixX3d(V), MatrixX3i(F), labels, landmarks, a, p);
+           }),
+           py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
+           py::arg("chord_tolerance") = 0.1, py::arg("first_radius") = 0.004,
+           py::arg("levels") = 8)
+      .def("set_params",
+           [](Stylizer& s, const py::kwargs& kw) {
+             StyleParams p = s.params();
+             for (auto item : kw) {
+               const std::string key = py::str(item.first);
+               if (key == "lanteri") {
+                 p.coarse.lanteri = item.second.cast<bool>();
+                 continue;
+               }
+               const double x = item.second.cast<double>();
+               if (!std::isfinite(x)) throw InputError(key + " must be a finite number");
+               if (key == "exaggeration") p.coarse.exaggeration = x;
+               else if (key == "planarity") p.coarse.planarity = x;
+               else if (key == "area") p.coarse.area = x;
+               else if (key == "edge") p.coarse.edge = x;
+               else if (key == "vertex") p.coarse.vertex = x;
+               else if (key == "normal") p.coarse.normal = x;
+               else if (key == "lanteri_weight") p.coarse.lanteri_weight = x;
+               else if (key == "planarize") p.planarize = x;
+               else if (key == "smoothing") p.smoothing = x;
+               else throw InputError("unknown parameter '" + key + "'");
+             }
+             s.set_params(p);
+           })
+      .def_property_readonly("params",
+                             [](const Stylizer& s) {
+                               const StyleParams& p = s.params();
+                               py::dict d;
+                               d["exaggeration"] = p.coarse.exaggeration;
+                               d["planarity"] = p.coarse.planarity;
+                               d["area"] = p.coarse.area;
+                               d["edge"] = p.coarse.edge;
+                               d["vertex"] = p.coarse.vertex;
+                               d["normal"] = p.coarse.normal;
+                               d["lanteri"] = p.coarse.lanteri;
+                               d["lanteri_weight"] = p.coarse.lanteri_weight;
+                               d["planarize"] = p.planarize;
+                               d["smoothing"] = p.smoothing;
+                               return d;
+                             })
+      .def(
+          "set_border",
+          [](Stylizer& s, int i, int j, std::optional<double> exaggeration,
+             std::optional<double> smoothing) {
+            s.set_border(i, j, exaggeration.value_or(std::nan("")), smoothing.value_or(std::nan("")));
+          },
+          py::arg("i"), py::arg("j"), py::arg("exaggeration") = py::none(),
+          py::arg("smoothing") = py::none())
+      .def(
+          "set_region",
+          [](Stylizer& s, int r, std::optional<double> planarize) {
+            s.set_region(r, planarize.value_or(std::nan("")));
+          },
+          py::arg("r"), py::arg("planarize") = py::none())
+      .def(
+          "update",
+          [](py::object self) {
+            Stylizer& s = self.cast<Stylizer&>();
+            const MatrixX3f* out;
+            {
+              py::gil_scoped_release release;
+              out = &s.update();
+            }
+            // A read-only view of the Stylizer's own buffer, rewritten by the next update().
+            py::array_t<float> view({out->rows(), Eigen::Index(3)},
+                                    {Eigen::Index(3 * sizeof(float)), Eigen::Index(sizeof(float))},
+                                    out->data(), self);
+            py::detail::array_proxy(view.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+            return view;
+          })
+      .def_property_readonly("last_solve", [](const Stylizer& s) { return report_dict(s.last_solve()); })
+      .def_property_readonly("timings",
+                             [](const Stylizer& s) {
+                               const auto& t = s.last_timings();
+                               py::dict d;
+                               d["solve"] = t.solve;
+                               d["weights"] = t.weights;
+                               d["blend"] = t.blend;
+                               d["total"] = t.total;
+                               d["solved"] = s.last_update_solved();
+                               d["smoothing_regions"] = s.last_smoothing_domains();
+                               return d;
+                             })
+      .def_readonly("setup_seconds", &Stylizer::setup_seconds)
+      .def_property_readonly("memory_bytes", &Stylizer::bytes)
+      .def_property_readonly("warnings", &Stylizer::warnings)
+      .def_property_readonly("abstraction",
+                             [](const Stylizer& s) { return std::make_shared<Abstraction>(s.abstraction()); })
+      .def_property_readonly("anchors_input", [](const Stylizer& s) { return s.solver().input_anchors(); })
+      .def_property_readonly("anchors_rest", [](const Stylizer& s) { return s.solver().rest_anchors(); })
+      .def_property_readonly("anchors_current", [](const Stylizer& s) { return s.solver().current_anchors(); })
+      .def_property_readonly("region_normals_rest", [](const Stylizer& s) { return rows(s.solver().rest_normals()); })
+      .def_property_readonly("region_normals_current", [](const Stylizer& s) { return rows(s.solver().current_normals()); })
+      .def_property_readonly("region_centroids_rest", [](const Stylizer& s) { return rows(s.solver().rest_centroids()); })
+      .def_property_readonly("region_centroids_current", [](const Stylizer& s) { return rows(s.solver().current_centroids()); })
+      .def_property_readonly("smoothing_field", [](const Stylizer& s) {
+        return py::array_t<float>(py::ssize_t(s.smoothing_field().size()), s.smoothing_field().data());
+      })
+      .def_property_readonly("pyramid_iterations", [](const Stylizer& s) { return s.pyramid().iterations(); })
+      .def_property_readonly("measures", [](const Stylizer& s) {
+        std::vector<std::string> out;
+        for (const auto& m : s.measures()) out.push_back(m.label());
+        return out;
+      })
+      .def("measure_changes", [](const Stylizer& s, VRef P) { return s.measure_changes(P); });
+}
+
+}  // namespace lanteri::bindings

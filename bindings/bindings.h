@@ -1,0 +1,22 @@
+#pragma once
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "mesh/mesh.h"
+
+namespace lanteri::bindings {
+
+namespace py = pybind11;
+
+// Row-major views of numpy inputs: no copy when the caller passes C-contiguous float64 / int32.
+using VRef = Eigen::Ref<const MatrixX3d>;
+using FRef = Eigen::Ref<const MatrixX3i>;
+
+void bind_mesh(py::module_& m);
+void bind_regions(py::module_& m);
+void bind_stylizer(py::module_& m);
+
+}  // namespace lanteri::bindings
