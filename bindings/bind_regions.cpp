@@ -94,7 +94,7 @@ void bind_regions(py::module_& m) {
         o.chord_tolerance = chord_tolerance;
         return std::make_shared<Abstraction>(build_abstraction(V, F, topo, labels, o));
       },
-      py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("chord_tolerance") = 0.1);
+      py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("chord_tolerance") = 0.2);
 }
 
 }  // namespace lanteri::bindings

@@ -57,7 +57,7 @@ void bind_stylizer(py::module_& m) {
              return std::make_unique<Stylizer>(MatrixX3d(V), MatrixX3i(F), labels, landmarks, a, p);
            }),
            py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
-           py::arg("chord_tolerance") = 0.1, py::arg("first_radius") = 0.004,
+           py::arg("chord_tolerance") = 0.2, py::arg("first_radius") = 0.004,
            py::arg("levels") = 8)
       .def("set_params",
            [](Stylizer& s, const py::kwargs& kw) {

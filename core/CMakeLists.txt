@@ -8,6 +8,7 @@ add_library(lanteri_core STATIC
   abstraction/abstraction.cpp
   stylization/region_transform.cpp
   stylization/lanteri_constraints.cpp
+  stylization/coarse_jacobians.cpp
   stylization/coarse_solve.cpp
   transfer/skinning_pyramid.cpp
   transfer/smoothing_field.cpp

@@ -79,7 +79,7 @@ def segment_vsa(V, F, regions: int = 24, seed: int = 0, max_iterations: int = 40
     return _core.segment_vsa(_vertices(V), _faces(F), int(regions), int(seed), int(max_iterations))
 
 
-def abstract(V, F, labels, chord_tolerance: float = 0.1) -> Abstraction:
+def abstract(V, F, labels, chord_tolerance: float = 0.2) -> Abstraction:
     """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles."""
     F = _faces(F)
     return _core.abstract(_vertices(V), F, _labels(labels, F), float(chord_tolerance))
@@ -124,7 +124,7 @@ class Stylizer:
     """
 
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,
-                 chord_tolerance: float = 0.1, first_radius: float = 0.004, levels: int = 8):
+                 chord_tolerance: float = 0.2, first_radius: float = 0.004, levels: int = 8):
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)

@@ -16,7 +16,11 @@ namespace lanteri {
 namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<int, Kernel>;
+// Anchor id of a CDT vertex; -1 for points CGAL creates where constraints cross.
+struct AnchorId {
+  int id = -1;
+};
+using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<AnchorId, Kernel>;
 struct FaceInfo {
   int nesting = -1;
   bool inside() const { return nesting % 2 == 1; }
@@ -242,7 +246,7 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
     for (int a : abs.region_anchors[size_t(r)]) {
       const Vec3 p = abs.anchor_position.row(a).transpose() - c;
       auto vh = cdt.insert(Kernel::Point_2(p.dot(e1), p.dot(e2)));
-      vh->info() = a;
+      vh->info().id = a;
       handle[a] = vh;
     }
     for (const auto& e : abs.region_loop_edges[size_t(r)])
@@ -251,11 +255,9 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
     bool bad = int(cdt.number_of_vertices()) != int(abs.region_anchors[size_t(r)].size());
     for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
       if (!f->info().inside()) continue;
-      std::array<int, 3> t{f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
-      if (bad && std::find(abs.region_anchors[size_t(r)].begin(),
-                           abs.region_anchors[size_t(r)].end(),
-                           t[0]) == abs.region_anchors[size_t(r)].end())
-        continue;
+      const std::array<int, 3> t{f->vertex(0)->info().id, f->vertex(1)->info().id,
+                                 f->vertex(2)->info().id};
+      if (t[0] < 0 || t[1] < 0 || t[2] < 0) continue;  // touches a crossing point
       abs.triangles.push_back(t);
       abs.triangle_region.push_back(r);
     }

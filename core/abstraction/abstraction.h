@@ -14,7 +14,7 @@ namespace lanteri {
 struct AbstractionOptions {
   // An extra anchor goes where a border drifts from its chord by more than this fraction of
   // sqrt(area) of the smaller region beside it.
-  double chord_tolerance = 0.1;
+  double chord_tolerance = 0.2;
 };
 
 // A coarse border edge: two consecutive anchors along a border polyline.

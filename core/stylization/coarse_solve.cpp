@@ -1,18 +1,12 @@
 #include "stylization/coarse_solve.h"
 
+#include "stylization/coarse_jacobians.h"
+
 #include <chrono>
 #include <numeric>
 
 namespace lanteri {
 namespace {
-
-template <typename Functor>
-ceres::CostFunction* dynamic_cost(Functor* f, int blocks, int residuals) {
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<Functor, 6>(f);
-  for (int i = 0; i < blocks; ++i) cost->AddParameterBlock(3);
-  cost->SetNumResiduals(residuals);
-  return cost;
-}
 
 }  // namespace
 
@@ -111,11 +105,10 @@ void CoarseSolver::build() {
     if (!region_active_[size_t(pair.i)] || !region_active_[size_t(pair.j)]) continue;
     std::map<int, int> local;
     std::vector<double*> blocks;
-    auto* f = new DihedralExaggerationResidual{shape_for(pair.i, local, blocks),
-                                               shape_for(pair.j, local, blocks), &w_dihedral_[p],
-                                               eps2_};
-    term_blocks_["dihedral"].push_back(
-        P.AddResidualBlock(dynamic_cost(f, int(blocks.size()), 3), nullptr, blocks));
+    DihedralExaggerationResidual f{shape_for(pair.i, local, blocks),
+                                   shape_for(pair.j, local, blocks), &w_dihedral_[p], eps2_};
+    term_blocks_["dihedral"].push_back(P.AddResidualBlock(
+        new DihedralExaggerationCost(std::move(f), int(blocks.size())), nullptr, blocks));
   }
   for (int r = 0; r < K; ++r) {
     if (!region_active_[size_t(r)]) continue;
@@ -123,19 +116,19 @@ void CoarseSolver::build() {
     std::vector<double*> blocks;
     RegionShape s = shape_for(r, local, blocks);
     const int nb = int(blocks.size());
-    auto* planarity = new PlanarityResidual{s, &w_planarity_[size_t(r)], eps2_};
     term_blocks_["planarity"].push_back(P.AddResidualBlock(
-        dynamic_cost(planarity, nb, int(s.anchors.size())), nullptr, blocks));
+        new PlanarityCost(PlanarityResidual{s, &w_planarity_[size_t(r)], eps2_}, nb), nullptr,
+        blocks));
     double c[3], rest_area;
     std::vector<const double*> cblocks(blocks.begin(), blocks.end());
     region_centroid_area(s, cblocks.data(), eps2_, c, &rest_area);
-    auto* area = new AreaRatioResidual{s, rest_area, &w_area_, eps2_};
-    term_blocks_["area"].push_back(P.AddResidualBlock(dynamic_cost(area, nb, 1), nullptr, blocks));
+    term_blocks_["area"].push_back(P.AddResidualBlock(
+        new AreaRatioCost(AreaRatioResidual{s, rest_area, &w_area_, eps2_}, nb), nullptr, blocks));
     double n0[3];
     region_normal(s, cblocks.data(), eps2_, n0);
-    auto* normal = new NormalResidual{s, {n0[0], n0[1], n0[2]}, &w_normal_, eps2_};
-    term_blocks_["normal"].push_back(
-        P.AddResidualBlock(dynamic_cost(normal, nb, 3), nullptr, blocks));
+    term_blocks_["normal"].push_back(P.AddResidualBlock(
+        new NormalCost(NormalResidual{s, {n0[0], n0[1], n0[2]}, &w_normal_, eps2_}, nb), nullptr,
+        blocks));
   }
   for (const auto& e : abs_.edges) {
     if (abs_.anchor_fixed[size_t(e.a)] && abs_.anchor_fixed[size_t(e.b)]) continue;
@@ -182,22 +175,15 @@ void CoarseSolver::build() {
     std::map<int, int> local;
     std::vector<double*> blocks;
     LandmarkTransform ta = transform_for(c.a, local, blocks);
-    if (c.kind == LanteriKind::Absolute) {
-      if (blocks.empty()) continue;
-      auto* f = new LanteriAbsoluteResidual{ta, mean_edge_, &w_lanteri_};
-      term_blocks_["lanteri"].push_back(
-          P.AddResidualBlock(dynamic_cost(f, int(blocks.size()), 3), nullptr, blocks));
-      continue;
+    LandmarkTransform tb;
+    if (c.kind != LanteriKind::Absolute) {
+      tb = transform_for(c.b, local, blocks);
+      if ((c.a.point - c.b.point).norm() <= 0) continue;
     }
-    LandmarkTransform tb = transform_for(c.b, local, blocks);
-    if (blocks.empty() || (c.a.point - c.b.point).norm() <= 0) continue;
-    ceres::CostFunction* cost;
-    if (c.kind == LanteriKind::RelativePosition)
-      cost = dynamic_cost(new LanteriRelativePositionResidual{ta, tb, &w_lanteri_},
-                          int(blocks.size()), 3);
-    else
-      cost = dynamic_cost(new LanteriDistanceResidual{ta, tb, &w_lanteri_}, int(blocks.size()), 1);
-    term_blocks_["lanteri"].push_back(P.AddResidualBlock(cost, nullptr, blocks));
+    if (blocks.empty()) continue;
+    term_blocks_["lanteri"].push_back(P.AddResidualBlock(
+        new LanteriCost(c.kind, ta, tb, mean_edge_, &w_lanteri_, int(blocks.size())), nullptr,
+        blocks));
   }
 }
 
@@ -240,9 +226,11 @@ SolveReport CoarseSolver::run(bool rest) {
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   options.linear_solver_type =
-      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
+      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
           ? ceres::SPARSE_NORMAL_CHOLESKY
-          : ceres::DENSE_QR;
+          : ceres::DENSE_NORMAL_CHOLESKY;
+  // Eigen's sparse Cholesky is the fastest here for the ~200-parameter problems of a head.
+  options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   options.max_num_iterations = 100;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
@@ -292,14 +280,15 @@ SolveReport CoarseSolver::solve() {
 std::map<std::string, double> CoarseSolver::evaluate_terms() {
   std::map<std::string, double> terms;
   for (const auto& [name, blocks] : term_blocks_) {
-    ceres::Problem::EvaluateOptions options;
-    options.residual_blocks = blocks;
-    options.apply_loss_function = false;
-    double cost = 0;
-    problem_->Evaluate(options, &cost, nullptr, nullptr, nullptr);
+    double total = 0;
+    for (auto id : blocks) {
+      double cost = 0;
+      problem_->EvaluateResidualBlock(id, false, &cost, nullptr, nullptr);
+      total += cost;
+    }
     if (name == "dihedral")  // report lambda_d sum w n_i . n_j, the paper's form
-      for (double w : w_dihedral_) cost -= w;
-    terms[name] = cost;
+      for (double w : w_dihedral_) total -= w;
+    terms[name] = total;
   }
   return terms;
 }
