@@ -1,0 +1,116 @@
+"""Every Blender-version difference the add-on depends on, in one place.
+
+Developed on Blender 3.4.1 (Debian, system Python 3.11); users also run 4.2+ where the package may
+load as ``bl_ext.<repo>.lanteri``. Nothing outside this module looks at ``bpy.app.version``.
+"""
+
+import bpy
+import numpy as np
+
+VERSION = bpy.app.version
+
+# Sculpt mode reads face sets from the generic int face attribute ".sculpt_face_set" from 3.5 on.
+# Blender 3.4 keeps them in a private layer Python cannot reach: there the attribute is still
+# written (harmless, saved in the .blend, and picked up as the face sets once the file is opened
+# in 3.5+), but 3.4's sculpt mode does not show it.
+FACE_SET_ATTRIBUTE = ".sculpt_face_set"
+FACE_SETS_SHOWN_IN_SCULPT = VERSION >= (3, 5, 0)
+
+# gpu.shader.from_builtin names: 3.x prefixes "3D_"; 4.0 dropped the prefixed names.
+_SHADER_NAMES = {
+    "UNIFORM_COLOR": ("UNIFORM_COLOR", "3D_UNIFORM_COLOR"),
+    "FLAT_COLOR": ("FLAT_COLOR", "3D_FLAT_COLOR"),
+    "POLYLINE_UNIFORM_COLOR": ("POLYLINE_UNIFORM_COLOR", "3D_POLYLINE_UNIFORM_COLOR"),
+    # 4.x draws round, sized points with its own shader; 3.x sizes plain uniform-colour points.
+    "POINT_UNIFORM_COLOR": ("POINT_UNIFORM_COLOR", "3D_UNIFORM_COLOR"),
+}
+_shader_cache = {}
+
+
+def builtin_shader(name):
+    """``gpu.shader.from_builtin`` under this version's spelling of ``name`` (a 4.x name)."""
+    import gpu  # not importable from every background build: import at draw time only
+
+    if name in _shader_cache:
+        return _shader_cache[name]
+    modern, legacy = _SHADER_NAMES[name]
+    candidates = (modern, legacy) if VERSION >= (4, 0, 0) else (legacy, modern)
+    error = None
+    for candidate in candidates:
+        try:
+            shader = gpu.shader.from_builtin(candidate)
+        except (ValueError, TypeError) as e:  # unknown name in this version
+            error = e
+            continue
+        _shader_cache[name] = shader
+        return shader
+    raise error
+
+
+def clear_shader_cache():
+    _shader_cache.clear()
+
+
+def vertex_normals(mesh):
+    """#V by 3 float32 vertex normals of ``mesh`` (``Mesh.vertex_normals`` from 3.4 on; older
+    builds and some 4.x ones still offer ``MeshVertex.normal``)."""
+    normals = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    if hasattr(mesh, "vertex_normals"):
+        mesh.vertex_normals.foreach_get("vector", normals)
+    else:
+        mesh.vertices.foreach_get("normal", normals)
+    return normals.reshape(-1, 3)
+
+
+def poll_message(cls, message):
+    """``Operator.poll_message_set`` (3.0+) where it exists: the tooltip says why it is greyed."""
+    setter = getattr(cls, "poll_message_set", None)
+    if setter is not None:
+        setter(message)
+
+
+def new_int_face_attribute(mesh, name):
+    """The int face attribute ``name`` of ``mesh``, created (or re-created if its type or domain is
+    wrong). Attributes API: ``mesh.attributes`` (3.0+; face maps and legacy layers are gone in
+    4.x)."""
+    attribute = mesh.attributes.get(name)
+    if attribute is not None and (attribute.data_type != "INT" or attribute.domain != "FACE"):
+        mesh.attributes.remove(attribute)
+        attribute = None
+    if attribute is None:
+        attribute = mesh.attributes.new(name, "INT", "FACE")
+    return attribute
+
+
+def int_face_attribute(mesh, name):
+    """#F int32 values of the int face attribute ``name``, or None if there is none."""
+    attribute = mesh.attributes.get(name)
+    if attribute is None or attribute.data_type != "INT" or attribute.domain != "FACE":
+        return None
+    values = np.empty(len(mesh.polygons), dtype=np.int32)
+    attribute.data.foreach_get("value", values)
+    return values
+
+
+def tag_shape_changed(obj):
+    """Makes the depsgraph re-evaluate ``obj`` after its shape key data changed."""
+    obj.data.update_tag()
+    if obj.data.shape_keys is not None:
+        obj.data.shape_keys.update_tag()
+    obj.update_tag(refresh={"DATA"})
+
+
+def redraw_3d_views(context=None):
+    wm = bpy.context.window_manager if context is None else context.window_manager
+    for window in wm.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+
+
+def shade_smooth(mesh):
+    """Smooth shading of every face: ``Mesh.shade_smooth()`` in 4.1+, ``use_smooth`` before."""
+    if hasattr(mesh, "shade_smooth"):
+        mesh.shade_smooth()
+    else:
+        mesh.polygons.foreach_set("use_smooth", np.ones(len(mesh.polygons), dtype=bool))

@@ -1,0 +1,210 @@
+"""The sidebar panels of the 3D view, tab "Lanteri": Segment, Stylize, Border, Region."""
+
+import bpy
+
+from . import compat, session
+from .properties import active_border, active_region
+
+CATEGORY = "Lanteri"
+
+
+def _core_error():
+    from .. import CORE_ERROR
+
+    return CORE_ERROR
+
+
+def _wrapped(layout, text, icon="NONE", alert=False, width=38):
+    """Draws ``text`` as several labels, wrapped at about ``width`` characters."""
+    column = layout.column(align=True)
+    column.alert = alert
+    line, first = "", True
+    for word in text.split():
+        if line and len(line) + 1 + len(word) > width:
+            column.label(text=line, icon=icon if first else "BLANK1")
+            line, first = word, False
+        else:
+            line = f"{line} {word}" if line else word
+    if line:
+        column.label(text=line, icon=icon if first else "BLANK1")
+
+
+class _LanteriPanel:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return _core_error() is None and obj is not None and obj.type == "MESH"
+
+
+class LANTERI_PT_main(bpy.types.Panel):
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+    bl_label = "Lanteri"
+    bl_idname = "LANTERI_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        error = _core_error()
+        if error is not None:
+            _wrapped(layout, "The native core of Lanteri could not be loaded (it is built for "
+                     "Python 3.11 on Linux x64):", icon="ERROR", alert=True)
+            _wrapped(layout, str(error), alert=True)
+            return
+        obj = context.active_object
+        if obj is None or obj.type != "MESH":
+            layout.label(text="Select a mesh object", icon="INFO")
+            layout.operator("lanteri.add_head", icon="USER")
+            return
+        settings = obj.lanteri
+        live = session.live_session()
+        if live is not None:
+            box = layout.box()
+            box.label(text=f"Live: {live.object_name}", icon="REC")
+            row = box.row(align=True)
+            row.operator("lanteri.live_end", text="Keep", icon="CHECKMARK").action = "FINISH"
+            row.operator("lanteri.live_end", text="Restore", icon="LOOP_BACK").action = "CANCEL"
+        problem = session.settings_problem(obj)
+        if problem and problem != "press Segment to find the regions":
+            _wrapped(layout, problem, icon="ERROR", alert=True)
+        if settings.error:
+            _wrapped(layout, settings.error, icon="ERROR", alert=True)
+        if settings.status:
+            _wrapped(layout, settings.status, icon="INFO")
+        if obj.mode != "OBJECT":
+            layout.label(text="Switch to Object Mode", icon="INFO")
+
+
+class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
+    bl_label = "Segment"
+    bl_parent_id = "LANTERI_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.active_object.lanteri
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True)
+        column.prop(settings, "region_count")
+        column.prop(settings, "seed")
+        layout.operator("lanteri.segment", icon="MOD_EXPLODE")
+        if not compat.FACE_SETS_SHOWN_IN_SCULPT and settings.setup_faces >= 0:
+            layout.label(text="Face sets show in Sculpt Mode from 3.5", icon="INFO")
+
+
+class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
+    bl_label = "Stylize"
+    bl_parent_id = "LANTERI_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.active_object
+        settings = obj.lanteri
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True)
+        column.prop(settings, "exaggeration", slider=True)
+        column.prop(settings, "planarize", slider=True)
+        column.prop(settings, "smoothing", slider=True)
+        column = layout.column(align=True)
+        column.prop(settings, "lanteri")
+        row = column.row()
+        row.active = settings.lanteri
+        row.prop(settings, "lanteri_weight")
+        layout.prop(settings, "show_overlay")
+        live = session.live_session()
+        row = layout.row()
+        row.scale_y = 1.4
+        if live is None:
+            row.operator("lanteri.stylize_live", icon="PLAY")
+        else:
+            row.enabled = False
+            row.operator("lanteri.stylize_live", text="Live…", icon="REC")
+        row = layout.row(align=True)
+        row.operator("lanteri.save_look", icon="EXPORT")
+        row.operator("lanteri.apply_look", icon="IMPORT")
+
+
+class LANTERI_UL_borders(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property,
+                  index=0, flt_flag=0):
+        other = "outside" if item.other < 0 else str(item.other)
+        row = layout.row(align=True)
+        row.label(text=f"{item.region} | {other}", icon="MOD_EDGESPLIT")
+        if item.other >= 0:
+            row.prop(item, "exaggeration", text="", emboss=False)
+        row.label(text=f"s {item.smoothing:.1f}" if item.use_smoothing else "s global")
+
+
+class LANTERI_UL_regions(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_property,
+                  index=0, flt_flag=0):
+        row = layout.row(align=True)
+        row.label(text=f"Region {item.region}", icon="SNAP_FACE")
+        row.label(text=f"mu {item.planarize:.2f}" if item.use_planarize else "global")
+
+
+class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
+    bl_label = "Border"
+    bl_parent_id = "LANTERI_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.active_object.lanteri
+        if not settings.borders:
+            layout.label(text="Segment first", icon="INFO")
+            return
+        layout.template_list("LANTERI_UL_borders", "", settings, "borders", settings,
+                             "active_border_index", rows=4)
+        border = active_border(settings)
+        if border is None:
+            return
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True)
+        if border.other >= 0:
+            column.prop(border, "exaggeration")
+        column.prop(border, "use_smoothing")
+        row = column.row()
+        row.active = border.use_smoothing
+        row.prop(border, "smoothing", slider=True)
+
+
+class LANTERI_PT_region(_LanteriPanel, bpy.types.Panel):
+    bl_label = "Region"
+    bl_parent_id = "LANTERI_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.active_object.lanteri
+        if not settings.regions:
+            layout.label(text="Segment first", icon="INFO")
+            return
+        layout.template_list("LANTERI_UL_regions", "", settings, "regions", settings,
+                             "active_region_index", rows=4)
+        region = active_region(settings)
+        if region is None:
+            return
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True)
+        column.prop(region, "use_planarize")
+        row = column.row()
+        row.active = region.use_planarize
+        row.prop(region, "planarize", slider=True)
+
+
+CLASSES = (
+    LANTERI_UL_borders,
+    LANTERI_UL_regions,
+    LANTERI_PT_main,
+    LANTERI_PT_segment,
+    LANTERI_PT_stylize,
+    LANTERI_PT_border,
+    LANTERI_PT_region,
+)

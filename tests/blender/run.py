@@ -1,0 +1,26 @@
+"""Runs the add-on's tests inside Blender (after Molecular Nodes' tests/run.py):
+
+    blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py -- [pytest args]
+
+Everything after ``--`` goes to pytest (e.g. ``-k live -s``); the exit code is pytest's.
+Blender 3.4.1 on Debian runs the system Python 3.11, so Debian's python3-pytest is importable;
+/usr/lib/python3/dist-packages is added in case a build does not list it.
+"""
+
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(ROOT, "addon"))
+
+try:
+    import pytest
+except ImportError:
+    sys.path.append("/usr/lib/python3/dist-packages")
+    import pytest
+
+args = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+# -p no:cacheprovider: do not write .pytest_cache into the repository
+code = pytest.main([HERE, "-p", "no:cacheprovider", *args])
+sys.exit(int(code))

@@ -1,0 +1,474 @@
+"""The add-on inside Blender: registration, segmentation, the live session, errors, persistence.
+
+Run: blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py -- -v
+"""
+
+import json
+import math
+import statistics
+import time
+
+import bmesh
+import bpy
+import numpy as np
+import pytest
+from conftest import coords, evaluated_coords, key_coords
+
+import lanteri
+from lanteri.blender import operators, session
+from lanteri.blender.properties import LABEL_ATTRIBUTE
+from lanteri.blender.session import MESH_CHANGED, LanteriError, LiveSession
+
+
+def labels_of(obj):
+    values = np.empty(len(obj.data.polygons), dtype=np.int32)
+    obj.data.attributes[LABEL_ATTRIBUTE].data.foreach_get("value", values)
+    return values
+
+
+def face_sets_of(obj):
+    values = np.empty(len(obj.data.polygons), dtype=np.int32)
+    obj.data.attributes[".sculpt_face_set"].data.foreach_get("value", values)
+    return values
+
+
+def make_mesh_object(name, vertices, faces):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(vertices, [], faces)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    return obj
+
+
+def start_live(obj):
+    live = LiveSession(obj)
+    live.start()
+    session.set_live_session(live)
+    return live
+
+
+# ---------------------------------------------------------------------------------------------
+# Registration
+
+
+def test_register_unregister_twice(addon):
+    for _ in range(2):
+        addon.unregister()
+        assert not hasattr(bpy.types.Object, "lanteri")
+        assert not hasattr(bpy.types, "LANTERI_PT_main")
+        assert not hasattr(bpy.types, "LANTERI_OT_segment")
+        with pytest.raises((KeyError, AttributeError)):
+            bpy.ops.lanteri.segment.get_rna_type()
+        addon.register()
+        assert hasattr(bpy.types.Object, "lanteri")
+        assert hasattr(bpy.types, "LANTERI_PT_main")
+        assert hasattr(bpy.types, "LANTERI_OT_stylize_live")
+    obj = operators.add_head(bpy.context, 3)
+    assert obj.lanteri.exaggeration == pytest.approx(1.0)
+
+
+def test_every_class_is_registered_once():
+    from lanteri import blender
+
+    names = [cls.__name__ for cls in blender.CLASSES]
+    assert len(names) == len(set(names))
+    for cls in blender.CLASSES:
+        assert cls.is_registered, cls.__name__
+
+
+# ---------------------------------------------------------------------------------------------
+# Segmentation
+
+
+def test_segment_builtin_head(head):
+    head.lanteri.region_count = 20
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
+    labels = labels_of(head)
+    assert labels.shape == (len(head.data.polygons),)
+    assert labels.min() >= 0 and labels.max() < 20
+    assert len(np.unique(labels)) == 20
+    np.testing.assert_array_equal(face_sets_of(head), labels + 1)
+    settings = head.lanteri
+    assert len(settings.regions) == 20
+    assert len(settings.borders) > 20  # a planar region graph of 20 regions has more edges
+    for border in settings.borders:
+        assert 0 <= border.region < border.other < 20
+    assert settings.setup_vertices == len(head.data.vertices)
+    assert settings.setup_faces == len(head.data.polygons)
+    assert settings.error == ""
+
+
+def test_segment_is_deterministic_and_seeded(head):
+    bpy.ops.lanteri.segment()
+    first = labels_of(head)
+    bpy.ops.lanteri.segment()
+    np.testing.assert_array_equal(labels_of(head), first)
+    head.lanteri.seed = 7
+    bpy.ops.lanteri.segment()
+    assert (labels_of(head) != first).any()
+
+
+@pytest.mark.parametrize("primitive", ["uv_sphere", "cylinder_ngon"])
+def test_segment_quads_and_ngons(primitive):
+    if primitive == "uv_sphere":
+        bpy.ops.mesh.primitive_uv_sphere_add(segments=32, ring_count=16)
+    else:  # 32-gon caps
+        bpy.ops.mesh.primitive_cylinder_add(vertices=32, end_fill_type="NGON")
+    obj = bpy.context.active_object
+    sizes = {len(p.vertices) for p in obj.data.polygons}
+    assert max(sizes) >= 4
+    obj.lanteri.region_count = 8
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
+    labels = labels_of(obj)
+    assert labels.min() >= 0 and labels.max() < 8
+    np.testing.assert_array_equal(face_sets_of(obj), labels + 1)
+
+    # a polygon's label is the majority of its loop triangles' VSA labels
+    data = session.MeshData(obj.data)
+    tri = lanteri.segment_vsa(data.V, data.F, regions=8, seed=0)
+    for polygon in range(len(obj.data.polygons)):
+        votes = np.bincount(tri[data.tri_polygon == polygon], minlength=8)
+        assert votes[labels[polygon]] == votes.max()
+
+
+def test_majority_per_polygon():
+    tri_labels = np.array([3, 3, 1, 2, 2, 0, -1, -1, 4], dtype=np.int32)
+    tri_polygon = np.array([0, 0, 0, 1, 1, 1, 2, 2, 2], dtype=np.int32)
+    labels = session.majority_per_polygon(tri_labels, tri_polygon, 3)
+    np.testing.assert_array_equal(labels, [3, 2, -1])
+
+
+def test_segment_never_touches_the_base_mesh(head):
+    before = coords(head.data).tobytes()
+    bpy.ops.lanteri.segment()
+    assert coords(head.data).tobytes() == before
+
+
+# ---------------------------------------------------------------------------------------------
+# The live session
+
+
+def test_live_writes_the_shape_key_and_never_the_base_mesh(segmented):
+    base = coords(segmented.data)
+    base_bytes = base.tobytes()
+    live = start_live(segmented)
+    keys = segmented.data.shape_keys.key_blocks
+    assert [k.name for k in keys] == ["Basis", "Lanteri"]
+    assert keys["Lanteri"].value == 1.0
+    stylized = key_coords(segmented, "Lanteri")
+    assert np.abs(stylized - base).max() > 1e-3
+    np.testing.assert_array_equal(key_coords(segmented, "Basis"), base)
+    np.testing.assert_allclose(stylized.reshape(-1, 3), live.positions, atol=0)
+    # the depsgraph sees the new shape (the mesh was tagged)
+    np.testing.assert_allclose(evaluated_coords(segmented), stylized, atol=1e-6)
+    segmented.lanteri.exaggeration = 2.5
+    assert live.tick()
+    live.finish()
+    assert coords(segmented.data).tobytes() == base_bytes
+
+
+def test_exaggeration_zero_is_the_identity(segmented):
+    segmented.lanteri.exaggeration = 0.0
+    start_live(segmented)
+    np.testing.assert_allclose(key_coords(segmented, "Lanteri"), coords(segmented.data),
+                               atol=1e-5 * 30)  # the head is ~30 cm: 1e-5 relative
+    scale = np.abs(coords(segmented.data)).max()
+    assert np.abs(key_coords(segmented, "Lanteri") - coords(segmented.data)).max() < 1e-5 * scale
+
+
+def test_tick_reupdates_only_when_a_property_changed(segmented):
+    live = start_live(segmented)
+    assert not live.tick()
+    first = key_coords(segmented, "Lanteri")
+    segmented.lanteri.exaggeration = 2.0
+    assert live.tick()
+    second = key_coords(segmented, "Lanteri")
+    assert np.abs(second - first).max() > 1e-4
+    assert not live.tick()
+
+    # the longest border: its dihedral weight w_ij (border length / mean) is the largest
+    abstraction = live.stylizer.abstraction
+    i, j = abstraction.adjacency[int(np.argmax(abstraction.border_lengths))]
+    border = session.find_border_entry(segmented, int(i), int(j))
+    border.exaggeration = 3.0
+    assert live.tick()
+    third = key_coords(segmented, "Lanteri")
+    assert np.abs(third - second).max() > 1e-5
+
+    border.use_smoothing, border.smoothing = True, 5.0
+    assert live.tick()
+    assert np.abs(key_coords(segmented, "Lanteri") - third).max() > 1e-6
+
+    region = segmented.lanteri.regions[0]
+    before = key_coords(segmented, "Lanteri")
+    region.use_planarize, region.planarize = True, 1.0
+    assert live.tick()
+    assert np.abs(key_coords(segmented, "Lanteri") - before).max() > 1e-5
+    live.finish()
+
+
+def test_cancel_restores_an_existing_shape_key(segmented):
+    # a "Lanteri" key from an earlier session, edited by hand
+    live = start_live(segmented)
+    live.finish()
+    block = segmented.data.shape_keys.key_blocks["Lanteri"]
+    previous = coords(segmented.data) + 0.5
+    block.data.foreach_set("co", previous)
+    block.value = 0.25
+    base_bytes = coords(segmented.data).tobytes()
+
+    live = start_live(segmented)
+    segmented.lanteri.exaggeration = 2.5
+    live.tick()
+    assert np.abs(key_coords(segmented, "Lanteri") - previous).max() > 1e-3
+    live.cancel()
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri"), previous)
+    assert segmented.data.shape_keys.key_blocks["Lanteri"].value == pytest.approx(0.25)
+    assert coords(segmented.data).tobytes() == base_bytes
+
+
+def test_cancel_removes_the_keys_it_added(segmented):
+    base_bytes = coords(segmented.data).tobytes()
+    live = start_live(segmented)
+    assert segmented.data.shape_keys is not None
+    live.cancel()
+    assert segmented.data.shape_keys is None
+    assert coords(segmented.data).tobytes() == base_bytes
+    np.testing.assert_array_equal(evaluated_coords(segmented), coords(segmented.data))
+
+
+def test_cancel_keeps_other_shape_keys(segmented):
+    segmented.shape_key_add(name="Basis")
+    smile = segmented.shape_key_add(name="Smile", from_mix=False)
+    smile_co = coords(segmented.data) * 1.01
+    smile.data.foreach_set("co", smile_co)
+    live = start_live(segmented)
+    live.cancel()
+    assert [k.name for k in segmented.data.shape_keys.key_blocks] == ["Basis", "Smile"]
+    np.testing.assert_array_equal(key_coords(segmented, "Smile"), smile_co)
+
+
+def test_stylizer_is_cached_and_rebuilt_when_regions_change(segmented):
+    first = LiveSession(segmented)
+    assert first.start() == "set up"
+    first.finish()
+    second = LiveSession(segmented)
+    assert second.start() == "reusing the set-up"
+    assert second.stylizer is first.stylizer
+    second.finish()
+    segmented.lanteri.seed = 3
+    bpy.ops.lanteri.segment()
+    third = LiveSession(segmented)
+    third.start()
+    assert third.stylizer is not first.stylizer
+
+
+def test_edited_mesh_is_detected(segmented):
+    segmented.data.vertices[10].co.x += 0.5
+    with pytest.raises(LanteriError, match="the mesh changed since set-up: press Segment again"):
+        LiveSession(segmented).start()
+    with pytest.raises(RuntimeError, match=MESH_CHANGED):  # bpy.ops raises what it reports
+        bpy.ops.lanteri.stylize_live()
+    assert segmented.lanteri.error == MESH_CHANGED
+    assert segmented.data.shape_keys is None  # nothing half set up is left behind
+    # Segment again: live works again
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}
+    LiveSession(segmented).start()
+
+
+def test_topology_edit_is_detected_while_live(segmented):
+    live = start_live(segmented)
+    live.finish()
+    mesh = segmented.data
+    bm = bmesh.new()
+    bm.from_mesh(mesh)
+    bm.faces.ensure_lookup_table()
+    bmesh.ops.delete(bm, geom=[bm.faces[0]], context="FACES_ONLY")
+    bm.to_mesh(mesh)
+    bm.free()
+    assert session.settings_problem(segmented) == MESH_CHANGED
+    live = LiveSession(segmented)
+    with pytest.raises(LanteriError, match="press Segment again"):
+        live.start()
+
+
+def test_live_operator_without_segmentation_explains(head):
+    with pytest.raises(RuntimeError, match="press Segment first"):
+        bpy.ops.lanteri.stylize_live()
+    assert head.lanteri.error == "no regions yet: press Segment first"
+    assert session.live_session() is None
+
+
+def test_live_operator_runs_modal(segmented):
+    assert bpy.ops.lanteri.stylize_live() == {"RUNNING_MODAL"}
+    live = session.live_session()
+    assert live is not None and live.object_name == segmented.name
+    assert not bpy.ops.lanteri.segment.poll()  # no re-segmenting under a running session
+    assert bpy.ops.lanteri.live_end(action="CANCEL") == {"FINISHED"}
+    assert live.request == "cancel"
+
+
+# ---------------------------------------------------------------------------------------------
+# Errors
+
+
+def test_non_mesh_object_fails_poll_with_a_message():
+    bpy.ops.object.empty_add()
+    assert not bpy.ops.lanteri.segment.poll()
+    assert not bpy.ops.lanteri.stylize_live.poll()
+    with pytest.raises(LanteriError, match="not a mesh"):
+        session.mesh_object(bpy.context.active_object)
+    with pytest.raises(RuntimeError):  # Blender's "poll() failed" for bpy.ops calls
+        bpy.ops.lanteri.segment()
+
+
+def test_empty_mesh_message():
+    obj = make_mesh_object("Empty", [], [])
+    with pytest.raises(RuntimeError, match="empty"):
+        bpy.ops.lanteri.segment()
+    assert "empty" in obj.lanteri.error
+    assert LABEL_ATTRIBUTE not in obj.data.attributes
+
+
+def test_nan_vertex_message(head):
+    head.data.vertices[5].co = (math.nan, 0.0, 0.0)
+    with pytest.raises(RuntimeError, match="NaN"):
+        bpy.ops.lanteri.segment()
+    assert "NaN" in head.lanteri.error
+    assert "Traceback" not in head.lanteri.error
+    assert LABEL_ATTRIBUTE not in head.data.attributes
+
+
+def test_non_manifold_mesh_is_reported_not_crashed():
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8)
+    obj = bpy.context.active_object
+    mesh = obj.data
+    bm = bmesh.new()
+    bm.from_mesh(mesh)
+    bm.edges.ensure_lookup_table()
+    edge = bm.edges[0]
+    fin = bm.verts.new((2.0, 2.0, 2.0))
+    bm.faces.new((edge.verts[0], edge.verts[1], fin))  # a third face on one edge
+    bm.to_mesh(mesh)
+    bm.free()
+    obj.lanteri.region_count = 6
+    result = bpy.ops.lanteri.segment()
+    assert "non-manifold" in obj.lanteri.error
+    if result == {"FINISHED"}:  # segmented, with the warning; the live set-up may refuse it
+        try:
+            LiveSession(obj).start()
+        except (LanteriError, ValueError) as error:
+            assert str(error)
+
+
+# ---------------------------------------------------------------------------------------------
+# Persistence and looks
+
+
+def test_state_survives_save_and_reload(segmented, tmp_path):
+    settings = segmented.lanteri
+    settings.exaggeration, settings.planarize, settings.smoothing = 1.7, 0.3, 2.5
+    settings.lanteri, settings.lanteri_weight = False, 4.0
+    settings.borders[2].exaggeration = 2.25
+    settings.borders[2].use_smoothing, settings.borders[2].smoothing = True, 3.5
+    settings.regions[1].use_planarize, settings.regions[1].planarize = True, 0.8
+    settings.active_border_index = 2
+    labels = labels_of(segmented)
+    live = start_live(segmented)
+    live.finish()
+    session.set_live_session(None)
+    stylized = key_coords(segmented, "Lanteri")
+    path = str(tmp_path / "head.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+
+    obj = bpy.data.objects["LanteriHead"]
+    s = obj.lanteri
+    assert (s.exaggeration, s.planarize, s.smoothing) == pytest.approx((1.7, 0.3, 2.5))
+    assert s.lanteri is False and s.lanteri_weight == pytest.approx(4.0)
+    assert s.borders[2].exaggeration == pytest.approx(2.25)
+    assert s.borders[2].use_smoothing and s.borders[2].smoothing == pytest.approx(3.5)
+    assert s.regions[1].use_planarize and s.regions[1].planarize == pytest.approx(0.8)
+    assert s.active_border_index == 2 and s.region_count == 16
+    np.testing.assert_array_equal(labels_of(obj), labels)
+    np.testing.assert_array_equal(key_coords(obj, "Lanteri"), stylized)
+    # no re-segmenting needed after reload; same controls, same result
+    bpy.context.view_layer.objects.active = obj
+    live = LiveSession(obj)
+    assert live.start() == "set up"
+    np.testing.assert_allclose(key_coords(obj, "Lanteri"), stylized, atol=1e-5)
+    live.finish()
+
+
+def test_look_round_trip(segmented, tmp_path):
+    settings = segmented.lanteri
+    settings.exaggeration = 2.2
+    settings.borders[1].exaggeration = 0.5
+    settings.regions[3].use_planarize, settings.regions[3].planarize = True, 0.6
+    path = str(tmp_path / "look.json")
+    assert bpy.ops.lanteri.save_look(filepath=path) == {"FINISHED"}
+    look = json.load(open(path))
+    assert look["global"]["exaggeration"] == pytest.approx(2.2)
+    settings.exaggeration = 1.0
+    settings.borders[1].exaggeration = 1.0
+    settings.regions[3].use_planarize = False
+    assert bpy.ops.lanteri.apply_look(filepath=path) == {"FINISHED"}
+    assert settings.exaggeration == pytest.approx(2.2)
+    assert settings.borders[1].exaggeration == pytest.approx(0.5)
+    assert settings.regions[3].use_planarize and settings.regions[3].planarize == \
+        pytest.approx(0.6)
+    with open(path, "w") as f:
+        f.write("{not json")
+    with pytest.raises(RuntimeError, match="could not read the look"):
+        bpy.ops.lanteri.apply_look(filepath=path)
+    assert "could not read the look" in settings.error
+
+
+def test_select_border(segmented):
+    border = segmented.lanteri.borders[4]
+    assert bpy.ops.lanteri.select_border(region=border.other, other=border.region) == \
+        {"FINISHED"}
+    assert segmented.lanteri.active_border_index == 4
+    with pytest.raises(RuntimeError, match="do not share a border"):
+        bpy.ops.lanteri.select_border(region=0, other=999)
+    assert "do not share a border" in segmented.lanteri.error
+
+
+def test_overlay_segments_follow_the_live_positions(segmented):
+    data = session.ensure_overlay_data(segmented)
+    assert data is not None
+    border = segmented.lanteri.borders[0]
+    lines, chosen = data.segments(data.rest, (border.region, border.other))
+    assert len(lines) > 0 and len(chosen) > 0 and len(lines) % 2 == 0
+    live = start_live(segmented)
+    moved, _ = data.segments(live.positions, None)
+    assert len(moved) == len(lines) + len(chosen)
+    rest_all, _ = data.segments(data.rest, None)
+    assert np.abs(moved - rest_all).max() > 1e-4
+    live.finish()
+
+
+# ---------------------------------------------------------------------------------------------
+# Timing: one live tick on a ~40k-vertex mesh (run with -s to see it)
+
+
+def test_tick_time_on_40k_vertices():
+    obj = operators.add_head(bpy.context, 6)
+    assert len(obj.data.vertices) > 35000
+    obj.lanteri.region_count = 24
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
+    live = start_live(obj)
+    times = []
+    for k in range(20):
+        obj.lanteri.exaggeration = 0.5 + 0.1 * k
+        start = time.perf_counter()
+        assert live.tick()
+        times.append(time.perf_counter() - start)
+    live.finish()
+    median = statistics.median(times)
+    print(f"\nlive tick on {len(obj.data.vertices)} vertices: median {median * 1000:.1f} ms, "
+          f"min {min(times) * 1000:.1f} ms, max {max(times) * 1000:.1f} ms (20 ticks); "
+          f"core timings of the last: {live.stylizer.timings}")
+    assert median < 1.0
