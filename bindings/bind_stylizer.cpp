@@ -58,7 +58,7 @@ void bind_stylizer(py::module_& m) {
            }),
            py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
            py::arg("chord_tolerance") = 0.2, py::arg("first_radius") = 0.004,
-           py::arg("levels") = 8)
+           py::arg("levels") = 7)
       .def("set_params",
            [](Stylizer& s, const py::kwargs& kw) {
              StyleParams p = s.params();

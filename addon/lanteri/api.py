@@ -124,7 +124,7 @@ class Stylizer:
     """
 
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,
-                 chord_tolerance: float = 0.2, first_radius: float = 0.004, levels: int = 8):
+                 chord_tolerance: float = 0.2, first_radius: float = 0.004, levels: int = 7):
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)

@@ -110,7 +110,10 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
   auto error = [&](int f, int p) {
     return area(f) * (geom.normal.row(f) - result.proxy_normals.row(p)).squaredNorm();
   };
-  std::vector<int> previous;
+  std::vector<int> previous, best_labels;
+  uint64_t best_key = 0;
+  int best_iteration = -1;
+  constexpr int kPatience = 5;
   // Proxies start as the seeds' normals.
   for (int p = 0; p < K; ++p) result.proxy_normals.row(p) = geom.normal.row(seeds[size_t(p)]);
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
@@ -141,7 +144,17 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
       if (len > 0) result.proxy_normals.row(p) = sum.row(p) / len;
     }
     result.iterations = iteration + 1;
-    if (result.labels == previous) break;
+    // Flooding does not make the distortion fall monotonically: keep the best partition seen,
+    // and stop once it has not improved for a few iterations (or the labels settle).
+    double distortion = 0;
+    for (int f = 0; f < nF; ++f) distortion += error(f, result.labels[size_t(f)]);
+    const uint64_t key = quantize(distortion);
+    if (best_iteration < 0 || key < best_key) {
+      best_key = key;
+      best_iteration = iteration;
+      best_labels = result.labels;
+    }
+    if (result.labels == previous || iteration - best_iteration >= kPatience) break;
     previous = result.labels;
     // Next seeds: the face of each region that its proxy fits best.
     std::vector<uint64_t> best(size_t(K), std::numeric_limits<uint64_t>::max());
@@ -154,6 +167,12 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
       }
     }
   }
+  result.labels = best_labels;
+  // Proxies of the partition returned.
+  MatrixX3d sum = MatrixX3d::Zero(K, 3);
+  for (int f = 0; f < nF; ++f) sum.row(result.labels[size_t(f)]) += area(f) * geom.normal.row(f);
+  for (int p = 0; p < K; ++p)
+    if (sum.row(p).norm() > 0) result.proxy_normals.row(p) = sum.row(p).normalized();
   result.distortion = 0;
   for (int f = 0; f < nF; ++f) result.distortion += error(f, result.labels[size_t(f)]);
   return result;

@@ -6,10 +6,6 @@
 #include <numeric>
 
 namespace lanteri {
-namespace {
-
-}  // namespace
-
 CoarseSolver::CoarseSolver(const Abstraction& abstraction,
                            std::vector<LanteriConstraint> constraints)
     : abs_(abstraction), constraints_(std::move(constraints)) {

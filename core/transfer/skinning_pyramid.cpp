@@ -51,71 +51,95 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       static_cast<size_t>(L), std::vector<std::vector<Entry>>(static_cast<size_t>(D)));
   const auto& nbr_off = topo.vertex_vertex_offsets;
   const auto& nbr = topo.vertex_vertices;
+  const int total_iterations = iterations_.back();
+  // A weight diffuses about sqrt(k / 2) rings in k Jacobi sweeps; past ~4.2 sigma its change is
+  // below 1e-5 (under the 1e-3 drop threshold), so sweeps skip vertices farther from the border.
+  auto reach = [](int k) { return int(std::ceil(3.0 * std::sqrt(double(k)) + 2.0)); };
+  const int max_depth = std::min(total_iterations, reach(total_iterations));
 #pragma omp parallel
   {
-    std::vector<float> cur(size_t(nV), 0.0f), nxt(size_t(nV), 0.0f);
-    std::vector<char> active_flag(size_t(nV), 0);
-    std::vector<int> active, touched;
+    std::vector<int> local_of(size_t(nV), -1);
+    std::vector<int> order, depth_start, offsets, neighbours;
+    std::vector<float> cur, nxt;
 #pragma omp for schedule(dynamic, 1)
     for (int d = 0; d < D; ++d) {
       const auto& verts = domain_vertices[size_t(d)];
       if (verts.empty()) continue;
-      active.clear();
-      for (int v : verts) {
+      auto share = [&](int v) {
         const int b = topo.vertex_face_offsets[size_t(v)], e = topo.vertex_face_offsets[size_t(v) + 1];
         int mine = 0;
         for (int i = b; i < e; ++i) {
           const int l = labels[size_t(topo.vertex_faces[size_t(i)])];
           mine += (l < 0 ? K : l) == d;
         }
-        cur[size_t(v)] = nxt[size_t(v)] = float(mine) / float(e - b);
-        if (mine != e - b && !active_flag[size_t(v)]) {  // a border vertex
-          active_flag[size_t(v)] = 1;
-          active.push_back(v);
+        return e > b ? float(mine) / float(e - b) : 0.0f;
+      };
+      // Breadth-first from the border vertices (0 < w < 1), both into and out of the domain:
+      // local arrays in that order keep the sweeps cache-friendly and let sweep k touch only a
+      // prefix (depth <= min(k, reach(k))).
+      order.clear();
+      depth_start.assign(1, 0);
+      for (int v : verts) {
+        const float w = share(v);
+        if (w < 1.0f) {
+          local_of[size_t(v)] = int(order.size());
+          order.push_back(v);
         }
       }
+      for (int depth = 0; depth <= max_depth && depth_start.back() < int(order.size()); ++depth) {
+        const int begin = depth_start.back(), end = int(order.size());
+        depth_start.push_back(end);
+        for (int i = begin; i < end; ++i) {
+          const int v = order[size_t(i)];
+          for (int j = nbr_off[size_t(v)]; j < nbr_off[size_t(v) + 1]; ++j) {
+            const int u = nbr[size_t(j)];
+            if (local_of[size_t(u)] < 0) {
+              local_of[size_t(u)] = int(order.size());
+              order.push_back(u);
+            }
+          }
+        }
+      }
+      // depth_start[t] = first local index of depth t; the last ring (depth max_depth + 1) is
+      // read but never updated.
+      const int n_local = int(order.size());
+      const int n_updated = depth_start.size() > 1 ? depth_start.back() : n_local;
+      offsets.assign(size_t(n_updated) + 1, 0);
+      neighbours.clear();
+      for (int i = 0; i < n_updated; ++i) {
+        const int v = order[size_t(i)];
+        for (int j = nbr_off[size_t(v)]; j < nbr_off[size_t(v) + 1]; ++j)
+          neighbours.push_back(local_of[size_t(nbr[size_t(j)])]);
+        offsets[size_t(i) + 1] = int(neighbours.size());
+      }
+      cur.resize(size_t(n_local));
+      for (int i = 0; i < n_local; ++i) cur[size_t(i)] = share(order[size_t(i)]);
+      nxt = cur;
       // Level 0 entries.
-      for (int v : verts) entries[0][size_t(d)].push_back({v, cur[size_t(v)]});
-      // Grow the active band by one ring per sweep: only there can values change.
-      size_t frontier_begin = 0;
+      for (int v : verts) entries[0][size_t(d)].push_back({v, share(v)});
       int done = 0;
       for (int l = 1; l < L; ++l) {
         for (; done < iterations_[size_t(l)]; ++done) {
-          const size_t frontier_end = active.size();
-          for (size_t i = frontier_begin; i < frontier_end; ++i) {
-            const int v = active[i];
-            for (int j = nbr_off[size_t(v)]; j < nbr_off[size_t(v) + 1]; ++j) {
-              const int u = nbr[size_t(j)];
-              if (!active_flag[size_t(u)]) {
-                active_flag[size_t(u)] = 1;
-                active.push_back(u);
-              }
-            }
-          }
-          frontier_begin = frontier_end;
-          for (int v : active) {
-            const int b = nbr_off[size_t(v)], e = nbr_off[size_t(v) + 1];
+          const int k = done + 1;
+          const int depth = std::min({k, reach(k), int(depth_start.size()) - 2});
+          const int count = depth_start[size_t(std::max(depth, 0)) + 1];
+          for (int i = 0; i < count; ++i) {
+            const int b = offsets[size_t(i)], e = offsets[size_t(i) + 1];
             if (b == e) continue;
             float sum = 0;
-            for (int j = b; j < e; ++j) sum += cur[size_t(nbr[size_t(j)])];
-            nxt[size_t(v)] = sum / float(e - b);
+            for (int j = b; j < e; ++j) sum += cur[size_t(neighbours[size_t(j)])];
+            nxt[size_t(i)] = sum / float(e - b);
           }
-          for (int v : active) cur[size_t(v)] = nxt[size_t(v)];
+          std::copy(nxt.begin(), nxt.begin() + count, cur.begin());
         }
-        // Record: every vertex of the domain and of the band that still has weight.
+        // Record: the band, plus domain vertices the band never reached (weight 1).
         auto& out = entries[size_t(l)][size_t(d)];
+        for (int i = 0; i < n_local; ++i)
+          if (cur[size_t(i)] >= options.drop_below) out.push_back({order[size_t(i)], cur[size_t(i)]});
         for (int v : verts)
-          if (!active_flag[size_t(v)] && cur[size_t(v)] >= options.drop_below)
-            out.push_back({v, cur[size_t(v)]});
-        for (int v : active)
-          if (cur[size_t(v)] >= options.drop_below) out.push_back({v, cur[size_t(v)]});
+          if (local_of[size_t(v)] < 0) out.push_back({v, 1.0f});
       }
-      // Reset what this domain touched.
-      for (int v : verts) cur[size_t(v)] = nxt[size_t(v)] = 0.0f;
-      for (int v : active) {
-        cur[size_t(v)] = nxt[size_t(v)] = 0.0f;
-        active_flag[size_t(v)] = 0;
-      }
+      for (int v : order) local_of[size_t(v)] = -1;
     }
   }
   // Assemble each level's CSR and renormalize what the drop removed.

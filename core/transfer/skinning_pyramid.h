@@ -29,7 +29,7 @@ struct BlendWeights {
 };
 
 struct PyramidOptions {
-  int levels = 8;  // level 0 plus 7 smoothed levels
+  int levels = 7;  // level 0 plus 6 smoothed levels
   // Smoothing radius of level 1 as a fraction of sqrt(surface area); it doubles every two levels
   // (iterations double every level), so the look does not depend on the mesh resolution.
   double first_radius = 0.004;
