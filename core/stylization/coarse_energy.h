@@ -79,7 +79,8 @@ struct DihedralExaggerationResidual {
   }
 };
 
-// E_style, second term: lambda_f f_r sum_{v in R_r} (n_r . (c_r - v))^2 over the region's anchors.
+// E_style, second term: lambda_f f_r sum_{v in R_r} (n_r . (c_r - v))^2 over the region's anchors
+// (the solver passes lambda_f / |e_mean|^2 so the term does not depend on the units).
 struct PlanarityResidual {
   RegionShape region;
   const double* weight;  // lambda_f * per-region factor

@@ -188,7 +188,9 @@ void CoarseSolver::apply_weights(bool rest) {
   for (size_t p = 0; p < adj.size(); ++p)
     w_dihedral_[p] = rest ? 0.0 : weights_.exaggeration * border_length_w_[p] * border_scale_[p];
   for (size_t r = 0; r < w_planarity_.size(); ++r)
-    w_planarity_[r] = weights_.planarity * region_planarity_[r];
+    // The paper's planarity term is a squared distance, so its weight would depend on the units;
+    // dividing by the mean coarse edge length squared (as E_vertex does) makes it scale-free.
+    w_planarity_[r] = weights_.planarity * region_planarity_[r] / (mean_edge_ * mean_edge_);
   w_area_ = weights_.area;
   w_edge_ = weights_.edge;
   w_vertex_ = weights_.vertex;

@@ -24,7 +24,9 @@ struct CoarseWeights {
   double vertex = 60.0;       // lambda_v
   double normal = 1.0;        // lambda_n
   bool lanteri = true;        // Lanteri constraints on/off
-  double lanteri_weight = 1.0;  // multiplies lambda_v in Eq. 11a-c
+  // Multiplies lambda_v in Eq. 11a-c. The paper's x1 lets the nine measurements drift ~1.6% at
+  // lambda_d = 2.3 on ICT heads; x10 keeps them within 0.5%.
+  double lanteri_weight = 10.0;
 };
 
 // What a solve did: iterations, time, and each term's final value (the paper's E terms).

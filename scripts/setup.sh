@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs what Lanteri needs from Debian 12 and builds it (Release) into build/.
+#   scripts/setup.sh          core: the library, the `lanteri` CLI, the Python extension
+#   scripts/setup.sh --all    also what the test suite needs (GoogleTest, pytest, Blender, Xvfb)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-dev libcgal-dev
+      pybind11-dev nlohmann-json3-dev python3-dev python3-numpy libgtest-dev libbenchmark-dev)
+extra=(python3-pytest python3-pyflakes clang-format blender xvfb)
+wanted=("${core[@]}")
+[[ "${1:-}" == "--all" ]] && wanted+=("${extra[@]}")
+
+missing=()
+for p in "${wanted[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "== installing: ${missing[*]}"
+  sudo=""
+  [[ $(id -u) -ne 0 ]] && sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# Blender loads Debian's /usr/bin/python3: build the extension for that one, whatever python3
+# comes first on PATH.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
+cmake --build build -j"$(nproc)"

@@ -1,0 +1,234 @@
+"""The stylization engine (issue: coarse energy + transfer) on heads made from ../shared, the
+bunny, and the built-in bust: invariants, known cases and regression figures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import face_normals, region_plane_angles
+
+import lanteri
+
+EXAGGERATIONS = (0.5, 1.0, 1.6, 2.3)
+
+
+def make(mesh, regions=24, landmarks=True):
+    V, F, *rest = mesh
+    labels = lanteri.segment_vsa(V, F, regions=regions)
+    lm = rest[0] if (rest and landmarks) else None
+    return V, F, labels, lanteri.Stylizer(V, F, labels, lm)
+
+
+@pytest.fixture(params=["builtin_head", "head_scan", "bunny"])
+def corpus(request):
+    return request.getfixturevalue(request.param)
+
+
+def test_identity_at_zero_exaggeration(corpus):
+    V, F, labels, s = make(corpus)
+    s.set_params(exaggeration=0.0, planarize=0.0)
+    P = s.update()
+    diag = np.linalg.norm(V.max(0) - V.min(0))
+    assert np.abs(P - V).max() <= 1e-6 * diag
+
+
+def test_angles_grow_with_exaggeration(corpus):
+    V, F, labels, s = make(corpus)
+    means = []
+    for ld in EXAGGERATIONS:
+        s.set_params(exaggeration=ld)
+        s.update()
+        means.append(region_plane_angles(s).mean())
+    s.set_params(exaggeration=0.0)
+    s.update()
+    rest = region_plane_angles(s).mean()
+    assert rest < means[0] and all(np.diff(means) > 0), (rest, means)
+
+
+def test_planarization_flattens_regions(corpus):
+    V, F, labels, s = make(corpus)
+    a = s.abstraction
+    n = a.region_normals[a.labels]  # per face
+    c = a.region_centroids[a.labels]
+    rms = []
+    for mu in (0.0, 0.5, 1.0):
+        s.set_params(exaggeration=0.0, planarize=mu)
+        P = s.update()
+        # Distance of each face's vertices to its region's plane.
+        d = np.einsum("fk,fvk->fv", n, P[F] - c[:, None, :])
+        rms.append(np.sqrt(np.mean(d**2)))
+    assert rms[0] > rms[1] > rms[2], rms
+    assert rms[2] < 0.6 * rms[0], rms
+
+
+def min_angles(V, F) -> np.ndarray:
+    """Smallest corner angle of each triangle, degrees."""
+    out = np.full(len(F), 180.0)
+    for k in range(3):
+        a = V[F[:, (k + 1) % 3]] - V[F[:, k]]
+        b = V[F[:, (k + 2) % 3]] - V[F[:, k]]
+        cos = np.sum(a * b, 1) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-300)
+        out = np.minimum(out, np.degrees(np.arccos(np.clip(cos, -1, 1))))
+    return out
+
+
+def test_no_flipped_triangles_at_default_settings(corpus):
+    V, F, labels, s = make(corpus)
+    s.set_params(exaggeration=1.0)
+    P = s.update().astype(np.float64)
+    flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
+    # Slivers (a corner under 2 degrees, as the noisy centroid splits of a scan make) can flip
+    # under any smooth deformation; well-shaped triangles must not, and slivers only rarely.
+    well_shaped = min_angles(V, F) >= 2.0
+    assert flipped[well_shaped].sum() == 0
+    assert flipped.sum() <= 1e-4 * len(F)
+
+
+def test_scale_invariance(head_scan):
+    V, F, lm = head_scan
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    outputs = []
+    for scale in (1e-3, 1.0, 1e3):
+        s = lanteri.Stylizer(V * scale, F, labels, lm)
+        s.set_params(exaggeration=1.6, planarize=0.3)
+        outputs.append(np.array(s.update(), dtype=np.float64) / scale)
+    diag = np.linalg.norm(V.max(0) - V.min(0))
+    assert np.abs(outputs[0] - outputs[1]).max() < 1e-4 * diag
+    assert np.abs(outputs[2] - outputs[1]).max() < 1e-4 * diag
+
+
+def lanteri_changes(V, F, labels, lm, on: bool):
+    s = lanteri.Stylizer(V, F, labels, lm)
+    s.set_params(exaggeration=2.3, lanteri=on)
+    P = np.array(s.update(), dtype=np.float64)
+    return np.array(s.measure_changes(P)), s
+
+
+def test_lanteri_constraints_keep_the_measurements(head_scan):
+    V, F, lm = head_scan
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    on, s = lanteri_changes(V, F, labels, lm, True)
+    off, _ = lanteri_changes(V, F, labels, lm, False)
+    assert len(s.measures) == 9
+    table = "\n".join(f"{m:55s} on {a:6.2%} off {b:6.2%}" for m, a, b in zip(s.measures, on, off))
+    assert on.max() <= 0.01, table
+    # Without them the face drifts clearly more (the paper's Figure 9).
+    assert off.max() > 2 * on.max() and off.mean() > 2 * on.mean(), table
+
+
+def test_one_border_moves_mostly_its_neighbourhood(head_scan):
+    V, F, lm = head_scan
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    s = lanteri.Stylizer(V, F, labels, lm)
+    s.set_params(exaggeration=1.0)
+    base = np.array(s.update(), dtype=np.float64)
+    a = s.abstraction
+    # The longest region/region border.
+    p = int(np.argmax(a.border_lengths))
+    i, j = a.adjacency[p]
+    s.set_border(int(i), int(j), exaggeration=3.0)
+    moved = np.linalg.norm(np.array(s.update(), dtype=np.float64) - base, axis=1)
+    vertex_region = np.full(len(V), -1)
+    vertex_region[F.ravel()] = np.repeat(a.labels, 3)
+    near = np.isin(vertex_region, [i, j]) | np.isin(
+        vertex_region, a.adjacency[(a.adjacency == i).any(1) | (a.adjacency == j).any(1)].ravel()
+    )
+    # Most of the motion is in the two regions and their neighbours, and the far field barely moves.
+    share = moved[near].sum() / moved.sum()
+    assert share > 0.6, share
+    assert np.median(moved[~near]) < 0.25 * np.median(moved[np.isin(vertex_region, [i, j])])
+
+
+def test_transfer_only_changes_do_not_resolve(builtin_head):
+    V, F, labels, s = make(builtin_head)
+    s.set_params(exaggeration=1.0)
+    s.update()
+    assert s.timings["solved"]
+    s.set_params(planarize=0.4)
+    s.update()
+    assert not s.timings["solved"]
+    s.set_params(smoothing=2.5)
+    s.update()
+    assert not s.timings["solved"]
+    s.set_params(exaggeration=1.2)
+    s.update()
+    assert s.timings["solved"]
+
+
+def test_one_border_smoothing_touches_two_regions(builtin_head):
+    V, F, labels, s = make(builtin_head)
+    s.update()
+    i, j = s.abstraction.adjacency[0]
+    before = np.array(s.smoothing_field)
+    s.set_border(int(i), int(j), smoothing=4.0)
+    s.update()
+    assert s.timings["smoothing_regions"] == 2
+    after = np.array(s.smoothing_field)
+    changed = np.flatnonzero(np.abs(after - before) > 1e-6)
+    assert len(changed) > 0
+    vertex_regions = [set() for _ in range(len(V))]
+    for f, r in enumerate(s.abstraction.labels):
+        for v in F[f]:
+            vertex_regions[v].add(int(r))
+    assert all(vertex_regions[v] & {int(i), int(j)} for v in changed)
+
+
+def test_smoothing_changes_the_blend_not_the_planes(builtin_head):
+    V, F, labels, s = make(builtin_head)
+    s.set_params(exaggeration=1.6, smoothing=0.0)
+    sharp = np.array(s.update())
+    normals = np.array(s.region_normals_current)
+    s.set_params(smoothing=5.0)
+    smooth = np.array(s.update())
+    assert np.allclose(normals, np.array(s.region_normals_current))
+    assert np.abs(sharp - smooth).max() > 1e-4 * np.linalg.norm(V.max(0) - V.min(0))
+
+
+def test_per_region_planarize_overrides_global(builtin_head):
+    V, F, labels, s = make(builtin_head)
+    s.set_params(exaggeration=0.0, planarize=0.0)
+    base = np.array(s.update())
+    s.set_region(3, planarize=1.0)
+    P = np.array(s.update())
+    moved = np.linalg.norm(P - base, axis=1)
+    in_region = np.zeros(len(V), bool)
+    in_region[F[s.abstraction.labels == 3].ravel()] = True
+    assert moved[in_region].mean() > 10 * max(moved[~in_region].mean(), 1e-12)
+
+
+def test_update_returns_a_read_only_view(builtin_head):
+    V, F, labels, s = make(builtin_head)
+    P = s.update()
+    assert P.shape == V.shape and P.dtype == np.float32
+    assert not P.flags.writeable
+    assert np.isfinite(P).all()
+
+
+def test_bad_parameters_are_refused(builtin_head):
+    V, F, labels, s = make(builtin_head)
+    with pytest.raises(ValueError, match="exaggeration"):
+        s.set_params(exaggeration=3.5)
+    with pytest.raises(ValueError, match="planarize"):
+        s.set_params(planarize=-0.1)
+    with pytest.raises(ValueError, match="unknown parameter"):
+        s.set_params(exageration=1.0)
+    with pytest.raises(ValueError, match="do not share a border"):
+        s.set_border(0, 0, exaggeration=2.0)
+    with pytest.raises(ValueError, match="no region"):
+        s.set_region(999, planarize=0.5)
+    with pytest.raises(ValueError, match="unknown landmark"):
+        lanteri.Stylizer(V, F, labels, {"nose": 0})
+
+
+def test_non_manifold_stylized_area_is_refused():
+    # Three triangles on one edge.
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
+    F = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]], np.int32)
+    with pytest.raises(lanteri.InputError, match="not manifold"):
+        lanteri.Stylizer(V, F, np.zeros(3, np.int32))
+
+
+def test_memory_per_vertex(head_scan):
+    V, F, lm = head_scan
+    s = lanteri.Stylizer(V, F, lanteri.segment_vsa(V, F), lm)
+    assert s.memory_bytes / len(V) < 300
