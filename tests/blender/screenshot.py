@@ -36,6 +36,13 @@ def view3d():
     raise RuntimeError("no 3D view")
 
 
+def session_mesh(obj):
+    from lanteri.blender import session
+
+    data = session.MeshData(obj.data)
+    return data.V, data.F, session.polygon_labels(obj)[data.tri_polygon]
+
+
 def setup():
     from lanteri.blender import operators
 
@@ -48,7 +55,12 @@ def setup():
         obj.lanteri.region_count = 24
         assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
         obj.lanteri.exaggeration = 2.0
-        obj.lanteri.active_border_index = 5
+        obj.lanteri.planarize = 0.7  # a visible change (exaggeration alone moves < 0.3 %)
+        # highlight the longest border (on the face, in view)
+        abstraction = lanteri.abstract(*session_mesh(obj))
+        i, j = sorted(map(int, abstraction.adjacency[abstraction.border_lengths.argmax()]))
+        obj.lanteri.active_border_index = [(b.region, b.other) for b in obj.lanteri.borders
+                                           ].index((i, j))
         space = area.spaces.active
         space.show_region_ui = True
         space.shading.type = "SOLID"
@@ -68,9 +80,11 @@ def simulate(event_type, value="PRESS", **kwargs):
 
 
 def over_sidebar():
+    """A point on the sidebar's tab strip (its right edge, near the top): Ctrl+Wheel there
+    changes the tab (over a number field it would change the field)."""
     _, _, regions = view3d()
     ui = regions["UI"]
-    return {"x": ui.x + ui.width // 2, "y": ui.y + ui.height // 2}
+    return {"x": ui.x + ui.width - 8, "y": ui.y + ui.height - 40}
 
 
 def over_viewport():
@@ -84,11 +98,17 @@ def steps():
     from lanteri.blender import session
 
     yield 1.0
+    # the splash screen closes when the mouse leaves it and clicks elsewhere (the status bar)
+    window, _, _ = view3d()
+    simulate("MOUSEMOVE", "NOTHING", x=window.width - 40, y=8)
+    simulate("LEFTMOUSE", "PRESS", x=window.width - 40, y=8)
+    simulate("LEFTMOUSE", "RELEASE", x=window.width - 40, y=8)
+    yield 0.3
     obj = setup()
     yield 0.5
     # the sidebar's tabs: Item, Tool, View, then add-ons; Ctrl+Wheel steps through them
     for _ in range(3):
-        simulate("MOUSEMOVE", **over_sidebar())
+        simulate("MOUSEMOVE", "NOTHING", **over_sidebar())
         simulate("WHEELDOWNMOUSE", ctrl=True, **over_sidebar())
         yield 0.2
     obj.lanteri.exaggeration = 2.5  # a property change: the next timer tick re-stylizes
@@ -102,7 +122,7 @@ def steps():
     yield 0.3
 
     # Esc over the viewport: cancel, shape keys restored (they did not exist before)
-    simulate("MOUSEMOVE", **over_viewport())
+    simulate("MOUSEMOVE", "NOTHING", **over_viewport())
     simulate("ESC", "PRESS", **over_viewport())
     simulate("ESC", "RELEASE", **over_viewport())
     yield 0.5

@@ -472,3 +472,30 @@ def test_tick_time_on_40k_vertices():
           f"min {min(times) * 1000:.1f} ms, max {max(times) * 1000:.1f} ms (20 ticks); "
           f"core timings of the last: {live.stylizer.timings}")
     assert median < 1.0
+
+
+def test_missing_core_registers_and_explains(tmp_path):
+    """A Blender whose Python cannot load _core: the add-on still registers, its panel shows
+    lanteri.CORE_ERROR, and the operators are greyed out (run in a separate Blender)."""
+    import os
+    import subprocess
+
+    script = tmp_path / "missing_core.py"
+    script.write_text(f"""
+import sys
+sys.path.insert(0, {os.path.join(os.path.dirname(lanteri.__file__), os.pardir)!r})
+sys.modules["lanteri._core"] = None  # makes "from . import _core" raise ImportError
+import bpy, lanteri
+assert lanteri.CORE_ERROR is not None
+lanteri.register()
+bpy.ops.mesh.primitive_uv_sphere_add()
+assert not bpy.ops.lanteri.segment.poll()
+assert not bpy.ops.lanteri.stylize_live.poll()
+assert bpy.types.LANTERI_PT_main.is_registered
+lanteri.unregister()
+print("MISSING-CORE-OK")
+""")
+    result = subprocess.run([bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code",
+                             "1", "--python", str(script)], capture_output=True, text=True,
+                            timeout=120)
+    assert "MISSING-CORE-OK" in result.stdout, result.stdout + result.stderr

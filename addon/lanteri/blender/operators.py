@@ -1,5 +1,7 @@
 """Operators: add the built-in head, segment, stylize live (modal), select a border, looks.
 
+Operator properties are an explicit ``__annotations__`` dict (see properties.py for why).
+
 Every operator turns a problem into one sentence in the panel (``obj.lanteri.error``) and in the
 status bar (``self.report({'ERROR'}, ...)``); none lets a traceback reach the user.
 """
@@ -12,7 +14,10 @@ import bpy
 from bpy.props import EnumProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from .. import api
+try:
+    from .. import api
+except ImportError:  # the native core is missing: the panel shows lanteri.CORE_ERROR instead
+    api = None
 from . import compat, session
 from .session import LanteriError
 
@@ -38,6 +43,9 @@ def _ok(obj, status):
 
 
 def _mesh_poll(cls, context):
+    if api is None:
+        compat.poll_message(cls, "The native core of Lanteri is missing (see the Lanteri tab)")
+        return False
     obj = context.active_object
     if obj is None or obj.type != "MESH":
         compat.poll_message(cls, "Select a mesh object")
@@ -59,7 +67,13 @@ class LANTERI_OT_add_head(bpy.types.Operator):
     bl_label = "Add Lanteri Head"
     bl_options = {"REGISTER", "UNDO"}
 
-    subdivisions: IntProperty(name="Subdivisions", default=5, min=2, max=7)
+    __annotations__ = {
+        "subdivisions": IntProperty(name="Subdivisions", default=5, min=2, max=7),
+    }
+
+    @classmethod
+    def poll(cls, context):
+        return api is not None
 
     def execute(self, context):
         try:
@@ -234,9 +248,14 @@ class LANTERI_OT_live_end(bpy.types.Operator):
     bl_idname = "lanteri.live_end"
     bl_label = "End Live Stylization"
 
-    action: EnumProperty(items=(("FINISH", "Keep", "Keep the stylized shape key"),
-                                ("CANCEL", "Restore", "Restore the shape keys as they were")),
-                         name="Action", default="FINISH")
+    __annotations__ = {
+        "action": EnumProperty(
+            items=(("FINISH", "Keep", "Keep the stylized shape key"),
+                   ("CANCEL", "Restore", "Restore the shape keys as they were")),
+            name="Action",
+            default="FINISH",
+        ),
+    }
 
     @classmethod
     def poll(cls, context):
@@ -254,8 +273,10 @@ class LANTERI_OT_select_border(bpy.types.Operator):
     bl_label = "Select Border"
     bl_options = {"REGISTER", "UNDO"}
 
-    region: IntProperty(name="Region i", default=0)
-    other: IntProperty(name="Region j", default=1)
+    __annotations__ = {
+        "region": IntProperty(name="Region i", default=0),
+        "other": IntProperty(name="Region j", default=1),
+    }
 
     @classmethod
     def poll(cls, context):
@@ -280,7 +301,9 @@ class LANTERI_OT_save_look(bpy.types.Operator, ExportHelper):
     bl_idname = "lanteri.save_look"
     bl_label = "Save Look"
     filename_ext = ".json"
-    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+    __annotations__ = {
+        "filter_glob": StringProperty(default="*.json", options={"HIDDEN"}),
+    }
 
     @classmethod
     def poll(cls, context):
@@ -304,7 +327,9 @@ class LANTERI_OT_apply_look(bpy.types.Operator, ImportHelper):
     bl_idname = "lanteri.apply_look"
     bl_label = "Apply Look"
     filename_ext = ".json"
-    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+    __annotations__ = {
+        "filter_glob": StringProperty(default="*.json", options={"HIDDEN"}),
+    }
 
     @classmethod
     def poll(cls, context):

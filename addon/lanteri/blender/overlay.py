@@ -12,7 +12,7 @@ import numpy as np
 from . import compat, properties, session
 
 BORDER_COLOR = (0.05, 0.05, 0.05, 0.85)
-SELECTED_COLOR = (1.0, 0.55, 0.05, 1.0)
+SELECTED_COLOR = (1.0, 0.15, 0.6, 1.0)  # not the orange of Blender's selection outline
 ANCHOR_COLOR = (0.1, 0.45, 1.0, 1.0)
 BORDER_WIDTH = 1.5
 SELECTED_WIDTH = 4.0

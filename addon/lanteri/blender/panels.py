@@ -14,8 +14,12 @@ def _core_error():
     return CORE_ERROR
 
 
-def _wrapped(layout, text, icon="NONE", alert=False, width=38):
-    """Draws ``text`` as several labels, wrapped at about ``width`` characters."""
+def _wrapped(layout, text, icon="NONE", alert=False):
+    """Draws ``text`` as several labels, wrapped to the width of the sidebar."""
+    context = bpy.context
+    scale = context.preferences.system.ui_scale
+    region_width = context.region.width if context.region is not None else 300
+    width = max(16, int((region_width - 50 * scale) / (6.5 * scale)))
     column = layout.column(align=True)
     column.alert = alert
     line, first = "", True
@@ -93,7 +97,8 @@ class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
         column.prop(settings, "seed")
         layout.operator("lanteri.segment", icon="MOD_EXPLODE")
         if not compat.FACE_SETS_SHOWN_IN_SCULPT and settings.setup_faces >= 0:
-            layout.label(text="Face sets show in Sculpt Mode from 3.5", icon="INFO")
+            _wrapped(layout, "Face sets are written; Sculpt Mode shows them from Blender 3.5",
+                     icon="INFO")
 
 
 class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
@@ -104,17 +109,16 @@ class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
         layout = self.layout
         obj = context.active_object
         settings = obj.lanteri
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        # labels inside the sliders: the sidebar is too narrow for split label columns
         column = layout.column(align=True)
         column.prop(settings, "exaggeration", slider=True)
         column.prop(settings, "planarize", slider=True)
         column.prop(settings, "smoothing", slider=True)
         column = layout.column(align=True)
-        column.prop(settings, "lanteri")
-        row = column.row()
-        row.active = settings.lanteri
-        row.prop(settings, "lanteri_weight")
+        column.prop(settings, "lanteri", toggle=True, icon="CON_DISTLIMIT")
+        sub = column.row(align=True)
+        sub.active = settings.lanteri
+        sub.prop(settings, "lanteri_weight")
         layout.prop(settings, "show_overlay")
         live = session.live_session()
         row = layout.row()
@@ -132,20 +136,22 @@ class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
 class LANTERI_UL_borders(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_property,
                   index=0, flt_flag=0):
-        other = "outside" if item.other < 0 else str(item.other)
-        row = layout.row(align=True)
-        row.label(text=f"{item.region} | {other}", icon="MOD_EDGESPLIT")
+        other = "out" if item.other < 0 else str(item.other)
+        split = layout.split(factor=0.34, align=True)
+        split.label(text=f"{item.region} | {other}")
         if item.other >= 0:
-            row.prop(item, "exaggeration", text="", emboss=False)
-        row.label(text=f"s {item.smoothing:.1f}" if item.use_smoothing else "s global")
+            split.prop(item, "exaggeration", text="", emboss=False)
+        else:
+            split.label(text="-")
+        split.label(text=f"s {item.smoothing:.1f}" if item.use_smoothing else "s -")
 
 
 class LANTERI_UL_regions(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_property,
                   index=0, flt_flag=0):
-        row = layout.row(align=True)
-        row.label(text=f"Region {item.region}", icon="SNAP_FACE")
-        row.label(text=f"mu {item.planarize:.2f}" if item.use_planarize else "global")
+        split = layout.split(factor=0.5, align=True)
+        split.label(text=f"Region {item.region}")
+        split.label(text=f"mu {item.planarize:.2f}" if item.use_planarize else "mu -")
 
 
 class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
@@ -158,20 +164,25 @@ class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
         if not settings.borders:
             layout.label(text="Segment first", icon="INFO")
             return
+        row = layout.row()
+        row.label(text="Border")
+        row.label(text="Scale")
+        row.label(text="Smooth")
         layout.template_list("LANTERI_UL_borders", "", settings, "borders", settings,
                              "active_border_index", rows=4)
         border = active_border(settings)
         if border is None:
             return
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        other = "outside" if border.other < 0 else str(border.other)
+        layout.label(text=f"Border {border.region} | {other}")
         column = layout.column(align=True)
         if border.other >= 0:
-            column.prop(border, "exaggeration")
-        column.prop(border, "use_smoothing")
-        row = column.row()
-        row.active = border.use_smoothing
-        row.prop(border, "smoothing", slider=True)
+            column.prop(border, "exaggeration", text="Exaggeration Scale")
+        row = column.row(align=True)
+        row.prop(border, "use_smoothing", text="", icon="MOD_SMOOTH")
+        sub = row.row(align=True)
+        sub.active = border.use_smoothing
+        sub.prop(border, "smoothing", slider=True)
 
 
 class LANTERI_PT_region(_LanteriPanel, bpy.types.Panel):
@@ -190,13 +201,11 @@ class LANTERI_PT_region(_LanteriPanel, bpy.types.Panel):
         region = active_region(settings)
         if region is None:
             return
-        layout.use_property_split = True
-        layout.use_property_decorate = False
-        column = layout.column(align=True)
-        column.prop(region, "use_planarize")
-        row = column.row()
-        row.active = region.use_planarize
-        row.prop(region, "planarize", slider=True)
+        row = layout.row(align=True)
+        row.prop(region, "use_planarize", text="", icon="MOD_SOLIDIFY")
+        sub = row.row(align=True)
+        sub.active = region.use_planarize
+        sub.prop(region, "planarize", slider=True)
 
 
 CLASSES = (

@@ -10,7 +10,10 @@ import zlib
 import bpy
 import numpy as np
 
-from .. import api
+try:
+    from .. import api
+except ImportError:  # the native core is missing: the panel shows lanteri.CORE_ERROR instead
+    api = None
 from . import compat
 from .properties import LABEL_ATTRIBUTE, find_border
 
@@ -62,7 +65,7 @@ def mesh_object(obj):
     if obj.type != "MESH":
         raise LanteriError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh")
     if obj.mode != "OBJECT":
-        raise LanteriError("switch to Object Mode first (edits are only saved on leaving Edit Mode)")
+        raise LanteriError("switch to Object Mode first: Edit Mode keeps its edits to itself")
     return obj
 
 
