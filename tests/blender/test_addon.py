@@ -172,10 +172,11 @@ def test_live_writes_the_shape_key_and_never_the_base_mesh(segmented):
 def test_exaggeration_zero_is_the_identity(segmented):
     segmented.lanteri.exaggeration = 0.0
     start_live(segmented)
-    np.testing.assert_allclose(key_coords(segmented, "Lanteri"), coords(segmented.data),
-                               atol=1e-5 * 30)  # the head is ~30 cm: 1e-5 relative
-    scale = np.abs(coords(segmented.data)).max()
-    assert np.abs(key_coords(segmented, "Lanteri") - coords(segmented.data)).max() < 1e-5 * scale
+    difference = np.abs(key_coords(segmented, "Lanteri") - coords(segmented.data)).max()
+    assert difference < 1e-5  # absolute, in the head's cm
+    segmented.lanteri.exaggeration = 1.0  # and it does move when exaggeration is back
+    assert session.live_session().tick()
+    assert np.abs(key_coords(segmented, "Lanteri") - coords(segmented.data)).max() > 1e-3
 
 
 def test_tick_reupdates_only_when_a_property_changed(segmented):
@@ -460,17 +461,18 @@ def test_tick_time_on_40k_vertices():
     obj.lanteri.region_count = 24
     assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
     live = start_live(obj)
-    times = []
+    times, core = [], []
     for k in range(20):
         obj.lanteri.exaggeration = 0.5 + 0.1 * k
         start = time.perf_counter()
         assert live.tick()
         times.append(time.perf_counter() - start)
+        core.append(live.stylizer.timings["total"])
     live.finish()
     median = statistics.median(times)
-    print(f"\nlive tick on {len(obj.data.vertices)} vertices: median {median * 1000:.1f} ms, "
-          f"min {min(times) * 1000:.1f} ms, max {max(times) * 1000:.1f} ms (20 ticks); "
-          f"core timings of the last: {live.stylizer.timings}")
+    print(f"\nlive tick on {len(obj.data.vertices)} vertices: median {median * 1000:.1f} ms "
+          f"(min {min(times) * 1000:.1f}, max {max(times) * 1000:.1f}; 20 ticks), of which "
+          f"core update() median {statistics.median(core) * 1000:.1f} ms")
     assert median < 1.0
 
 
