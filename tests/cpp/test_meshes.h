@@ -36,8 +36,7 @@ inline MatrixX3i faces(const std::vector<std::array<int, 3>>& f) {
 
 // Closed, outward-oriented: V 4, E 6, F 4.
 inline NamedMesh tetrahedron() {
-  return {"tetrahedron",
-          positions({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)}),
+  return {"tetrahedron", positions({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)}),
           faces({{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}})};
 }
 
@@ -46,12 +45,18 @@ inline NamedMesh cube() {
   std::vector<Vec3> p;
   for (int i = 0; i < 8; ++i) p.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
   return {"cube", positions(p),
-          faces({{0, 2, 1}, {1, 2, 3},    // z = 0, normal -z
-                {4, 5, 6}, {5, 7, 6},    // z = 1, normal +z
-                {0, 1, 4}, {1, 5, 4},    // y = 0, normal -y
-                {2, 6, 3}, {3, 6, 7},    // y = 1, normal +y
-                {0, 4, 2}, {2, 4, 6},    // x = 0, normal -x
-                {1, 3, 5}, {3, 7, 5}})};  // x = 1, normal +x
+          faces({{0, 2, 1},
+                 {1, 2, 3},  // z = 0, normal -z
+                 {4, 5, 6},
+                 {5, 7, 6},  // z = 1, normal +z
+                 {0, 1, 4},
+                 {1, 5, 4},  // y = 0, normal -y
+                 {2, 6, 3},
+                 {3, 6, 7},  // y = 1, normal +y
+                 {0, 4, 2},
+                 {2, 4, 6},  // x = 0, normal -x
+                 {1, 3, 5},
+                 {3, 7, 5}})};  // x = 1, normal +x
 }
 
 // Flat n x n grid of unit-h cells in z = 0, two triangles per cell, normals +z, open boundary.
@@ -87,23 +92,24 @@ inline std::vector<int> quadrant_labels(int n) {
 inline NamedMesh two_triangles() {
   return {"two_triangles",
           positions({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(3, 0, 0), Vec3(4, 0, 0),
-                Vec3(3, 1, 0)}),
+                     Vec3(3, 1, 0)}),
           faces({{0, 1, 2}, {3, 4, 5}})};
 }
 
 // Two triangles that share only vertex 0: one non-manifold vertex.
 inline NamedMesh bowtie() {
-  return {"bowtie",
-          positions({Vec3(0, 0, 0), Vec3(1, 1, 0), Vec3(1, -1, 0), Vec3(-1, 1, 0), Vec3(-1, -1, 0)}),
-          faces({{0, 2, 1}, {0, 3, 4}})};
+  return {
+      "bowtie",
+      positions({Vec3(0, 0, 0), Vec3(1, 1, 0), Vec3(1, -1, 0), Vec3(-1, 1, 0), Vec3(-1, -1, 0)}),
+      faces({{0, 2, 1}, {0, 3, 4}})};
 }
 
 // Three triangles on the edge (0, 1): one non-manifold edge.
 inline NamedMesh three_on_edge() {
-  return {"three_on_edge",
-          positions({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, 1, 0), Vec3(0.5, -1, 0),
-                Vec3(0.5, 0, 1)}),
-          faces({{0, 1, 2}, {1, 0, 3}, {0, 1, 4}})};
+  return {
+      "three_on_edge",
+      positions({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, 1, 0), Vec3(0.5, -1, 0), Vec3(0.5, 0, 1)}),
+      faces({{0, 1, 2}, {1, 0, 3}, {0, 1, 4}})};
 }
 
 // The small manifold corpus every structural test loops over.
@@ -129,11 +135,11 @@ inline NamedMesh shared_model(const std::string& file) {
   TriangleMesh m = load_mesh(shared_dir() + "/data/models/" + file);
   return {file, m.V, m.F};
 }
-#define LANTERI_REQUIRE_SHARED()                                                       \
-  do {                                                                                 \
-    if (!::lanteri::test::shared_available())                                         \
-      GTEST_SKIP() << "../shared not found: " << ::lanteri::test::shared_dir()         \
-                   << " (public test meshes live beside the checkout, not in it)";     \
+#define LANTERI_REQUIRE_SHARED()                                                   \
+  do {                                                                             \
+    if (!::lanteri::test::shared_available())                                      \
+      GTEST_SKIP() << "../shared not found: " << ::lanteri::test::shared_dir()     \
+                   << " (public test meshes live beside the checkout, not in it)"; \
   } while (0)
 
 // The mesh corpus for segmentation-level tests: the builtin head, plus shared bunny and fandisk.

@@ -1,1 +1,234 @@
-// placeholder
+// stylizer.h: the interactive loop end to end (set up once, update many times).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "stylizer.h"
+#include "test_meshes.h"
+
+namespace lanteri {
+namespace {
+
+using test::NamedMesh;
+
+struct Case {
+  NamedMesh mesh;
+  std::vector<int> labels;
+  std::map<std::string, Landmark> landmarks;
+};
+
+std::map<std::string, Landmark> head_landmarks(const BuiltinHead& h) {
+  std::map<std::string, Landmark> out;
+  for (const auto& [name, v] : h.landmarks) {
+    Landmark l;
+    l.name = name;
+    l.vertex = v;
+    out[name] = l;
+  }
+  return out;
+}
+
+std::vector<Case> corpus() {
+  std::vector<Case> out;
+  const NamedMesh head{"builtin_head(4)", test::head(4).V, test::head(4).F};
+  const auto labels = test::vsa_labels(head, 24);
+  out.push_back({head, labels, {}});
+  out.push_back({NamedMesh{"builtin_head(4)+landmarks", head.V, head.F}, labels,
+                 head_landmarks(test::head(4))});
+  // Some faces left outside (-1).
+  std::vector<int> partial = labels;
+  for (int& l : partial) l = l == 0 ? -1 : l;
+  out.push_back({NamedMesh{"builtin_head(4) region 0 outside", head.V, head.F}, partial, {}});
+  return out;
+}
+
+StyleParams params(double exaggeration, double planarize, double smoothing = 1.0) {
+  StyleParams p;
+  p.coarse.exaggeration = exaggeration;
+  p.planarize = planarize;
+  p.smoothing = smoothing;
+  return p;
+}
+
+double max_deviation(const MatrixX3f& out, const MatrixX3d& V) {
+  return (out.cast<double>() - V).rowwise().norm().maxCoeff();
+}
+
+// RMS distance of each face's vertices to that face's region plane (outside faces skipped).
+double rms_to_planes(const Abstraction& a, const MatrixX3i& F, const MatrixX3d& P) {
+  double sum = 0;
+  int n = 0;
+  for (int f = 0; f < F.rows(); ++f) {
+    const int r = a.graph.labels[size_t(f)];
+    if (r < 0) continue;
+    const Vec3 normal = a.plane_normal.row(r), c = a.plane_centroid.row(r);
+    for (int k = 0; k < 3; ++k) {
+      const double d = normal.dot(P.row(F(f, k)).transpose() - c);
+      sum += d * d;
+      ++n;
+    }
+  }
+  return std::sqrt(sum / n);
+}
+
+TEST(Stylizer, ZeroExaggerationAndPlanarizationIsTheIdentity) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    Stylizer s(c.mesh.V, c.mesh.F, c.labels, c.landmarks);
+    s.set_params(params(0.0, 0.0));
+    const MatrixX3f& out = s.update();
+    ASSERT_EQ(out.rows(), c.mesh.V.rows());
+    EXPECT_TRUE(s.last_solve().skipped);
+    EXPECT_LE(max_deviation(out, c.mesh.V), 1e-6 * bounding_box_diagonal(c.mesh.V));
+    for (const auto& t : s.transforms()) {
+      EXPECT_LE((t.A - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-9);
+      EXPECT_LE(t.b.norm(), 1e-9 * bounding_box_diagonal(c.mesh.V));
+    }
+    // Any smoothing: still the identity.
+    s.set_params(params(0.0, 0.0, 4.0));
+    EXPECT_LE(max_deviation(s.update(), c.mesh.V), 1e-6 * bounding_box_diagonal(c.mesh.V));
+  }
+}
+
+TEST(Stylizer, PlanarizeFlattensRegionsMonotonically) {
+  const std::vector<Case> corpus_cases = corpus();
+  for (const auto& c : corpus_cases) {
+    SCOPED_TRACE(c.mesh.name);
+    Stylizer s(c.mesh.V, c.mesh.F, c.labels, c.landmarks);
+    std::vector<double> rms;
+    for (double mu : {0.0, 0.5, 1.0}) {
+      s.set_params(params(0.0, mu));
+      rms.push_back(rms_to_planes(s.abstraction(), c.mesh.F, s.update().cast<double>()));
+    }
+    EXPECT_LT(rms[1], rms[0]);
+    EXPECT_LT(rms[2], rms[1]);
+    // Interior vertices land on their plane; only the blended band at the borders stays off.
+    EXPECT_LT(rms[2], 0.5 * rms[0]) << rms[0] << " -> " << rms[2];
+    RecordProperty(
+        "rms_" + std::to_string(&c - &corpus_cases[0]),
+        std::to_string(rms[0]) + " " + std::to_string(rms[1]) + " " + std::to_string(rms[2]));
+    // Per-region mu overrides the global value: mu_r = 0 everywhere is the identity again.
+    for (int r = 0; r < s.abstraction().graph.region_count; ++r) s.set_region(r, 0.0);
+    EXPECT_LE(max_deviation(s.update(), c.mesh.V), 1e-6 * bounding_box_diagonal(c.mesh.V));
+  }
+}
+
+TEST(Stylizer, TransferOnlyChangesDoNotResolve) {
+  const Case c = corpus()[1];
+  Stylizer s(c.mesh.V, c.mesh.F, c.labels, c.landmarks);
+  s.set_params(params(1.6, 0.0));
+  const MatrixX3f first = s.update();
+  EXPECT_TRUE(s.last_update_solved());
+  EXPECT_FALSE(s.last_solve().skipped);
+
+  s.set_params(params(1.6, 0.5));
+  const MatrixX3f planarized = s.update();
+  EXPECT_FALSE(s.last_update_solved()) << "planarize is applied after the solve";
+  EXPECT_GT(max_deviation(planarized, first.cast<double>()), 0.0);
+
+  s.set_params(params(1.6, 0.5, 3.0));
+  const MatrixX3f smoothed = s.update();
+  EXPECT_FALSE(s.last_update_solved()) << "smoothing only changes the skinning weights";
+  EXPECT_GT(max_deviation(smoothed, planarized.cast<double>()), 0.0);
+  EXPECT_EQ(s.last_smoothing_domains(), s.abstraction().graph.region_count + 1);
+
+  // One border's smoothing: only the two regions beside it are re-evaluated.
+  const auto& pair = s.abstraction().graph.adjacency.front();
+  s.set_border(pair.i, pair.j, std::nan(""), 5.0);
+  s.update();
+  EXPECT_FALSE(s.last_update_solved());
+  EXPECT_EQ(s.last_smoothing_domains(), 2);
+
+  // Nothing changed: no work.
+  const MatrixX3f again = s.update();
+  EXPECT_FALSE(s.last_update_solved());
+  EXPECT_EQ(s.last_smoothing_domains(), 0);
+
+  // Exaggeration does re-solve, and so does a border's exaggeration scale.
+  s.set_params(params(2.0, 0.5, 3.0));
+  s.update();
+  EXPECT_TRUE(s.last_update_solved());
+  s.set_border(pair.i, pair.j, 2.0, std::nan(""));
+  s.update();
+  EXPECT_TRUE(s.last_update_solved());
+}
+
+TEST(Stylizer, OutputIsFiniteAndMovesWithExaggeration) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    Stylizer s(c.mesh.V, c.mesh.F, c.labels, c.landmarks);
+    const double diag = bounding_box_diagonal(c.mesh.V);
+    double previous = 0;
+    for (double lambda : {0.5, 1.6, 2.3}) {
+      s.set_params(params(lambda, 0.3, 2.0));
+      const MatrixX3f& out = s.update();
+      ASSERT_TRUE(out.allFinite()) << "exaggeration " << lambda;
+      for (const auto& [name, value] : s.last_solve().terms)
+        EXPECT_TRUE(std::isfinite(value)) << name;
+      // Stays a stylization of the input: nothing flies off.
+      const double dev = max_deviation(out, c.mesh.V);
+      EXPECT_LT(dev, 0.2 * diag) << "exaggeration " << lambda;
+      RecordProperty("max_displacement_over_diag_" + std::to_string(lambda).substr(0, 3),
+                     std::to_string(dev / diag));
+      EXPECT_GT(dev, previous * 0.999);
+      previous = dev;
+    }
+    if (!c.landmarks.empty()) {
+      EXPECT_FALSE(s.measures().empty());
+      const auto changes = s.measure_changes(s.update().cast<double>());
+      ASSERT_EQ(changes.size(), s.measures().size());
+      for (double x : changes) EXPECT_TRUE(std::isfinite(x));
+    }
+  }
+}
+
+TEST(Stylizer, ScaleInvariant) {
+  const Case c = corpus()[0];
+  const StyleParams p = params(1.6, 0.5, 2.0);
+  const MatrixX3d base = stylize(c.mesh.V, c.mesh.F, c.labels, p);
+  ASSERT_TRUE(base.allFinite());
+  const double diag = bounding_box_diagonal(c.mesh.V);
+  const double moved = (base - c.mesh.V).rowwise().norm().maxCoeff();
+  ASSERT_GT(moved, 1e-4 * diag)
+      << "the stylization must do something for this test to mean anything";
+  for (double s : {1e-3, 1e3}) {
+    const MatrixX3d out = stylize(c.mesh.V * s, c.mesh.F, c.labels, p) / s;
+    const double error = (out - base).rowwise().norm().maxCoeff();
+    EXPECT_LE(error, 1e-5 * diag) << "scale " << s << " (displacement " << moved << ")";
+    RecordProperty(s < 1 ? "relative_error_1e-3" : "relative_error_1e3",
+                   std::to_string(error / diag));
+  }
+}
+
+TEST(Stylizer, BadInputThrowsInputError) {
+  const Case c = corpus()[0];
+  EXPECT_THROW(Stylizer(c.mesh.V, c.mesh.F, std::vector<int>(3, 0)), InputError);
+  const NamedMesh nm = test::three_on_edge();
+  try {
+    Stylizer s(nm.V, nm.F, std::vector<int>(3, 0));
+    ADD_FAILURE() << "a non-manifold region was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not manifold"), std::string::npos) << e.what();
+  }
+  Stylizer s(c.mesh.V, c.mesh.F, c.labels);
+  EXPECT_THROW(s.set_region(-1, 0.5), InputError);
+  EXPECT_THROW(s.set_region(s.abstraction().graph.region_count, 0.5), InputError);
+  // Two regions that share no border.
+  const auto& adj = s.abstraction().graph.adjacency;
+  int a = -1, b = -1;
+  for (int i = 0; i < s.abstraction().graph.region_count && a < 0; ++i)
+    for (int j = i + 1; j < s.abstraction().graph.region_count; ++j) {
+      bool shared = false;
+      for (const auto& p : adj) shared |= (p.i == i && p.j == j);
+      if (!shared) {
+        a = i, b = j;
+        break;
+      }
+    }
+  ASSERT_GE(a, 0);
+  EXPECT_THROW(s.set_border(a, b, 2.0, std::nan("")), InputError);
+  EXPECT_THROW(s.set_border(a, b, std::nan(""), 2.0), InputError);
+}
+
+}  // namespace
+}  // namespace lanteri

@@ -1,15 +1,14 @@
 // mesh/mesh.h: loading, saving, validation, topology and per-face geometry.
-#include "mesh/mesh.h"
-
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <set>
-#include <unistd.h>
 
+#include "mesh/mesh.h"
 #include "test_meshes.h"
 
 namespace lanteri {
@@ -39,7 +38,7 @@ class MeshFiles : public ::testing::Test {
 };
 
 // A quad (0 1 2 3) and a pentagon (1 4 5 6 2) that share the edge 1-2, consistently oriented.
-const double kPolyV[7][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0},    {0, 1, 0},
+const double kPolyV[7][3] = {{0, 0, 0}, {1, 0, 0},   {1, 1, 0},    {0, 1, 0},
                              {2, 0, 0}, {3, 0.5, 0}, {2.5, 1.5, 0}};
 
 std::string polygon_vertices(const char* prefix) {
@@ -64,14 +63,14 @@ void expect_quad_and_pentagon(const TriangleMesh& m) {
 }
 
 TEST_F(MeshFiles, LoadsObjPolygonsAsFansInInputOrder) {
-  const auto p = write("poly.obj", "# quad and pentagon\n" + polygon_vertices("v ") +
-                                       "f 1 2 3 4\nf 2 5 6 7 3\n");
+  const auto p = write(
+      "poly.obj", "# quad and pentagon\n" + polygon_vertices("v ") + "f 1 2 3 4\nf 2 5 6 7 3\n");
   expect_quad_and_pentagon(load_mesh(p));
 }
 
 TEST_F(MeshFiles, LoadsOffPolygonsAsFansInInputOrder) {
-  const auto p = write("poly.off", "OFF\n7 2 0\n" + polygon_vertices("") +
-                                       "4 0 1 2 3\n5 1 4 5 6 2\n");
+  const auto p =
+      write("poly.off", "OFF\n7 2 0\n" + polygon_vertices("") + "4 0 1 2 3\n5 1 4 5 6 2\n");
   expect_quad_and_pentagon(load_mesh(p));
 }
 
@@ -300,7 +299,8 @@ TEST(AnalyzeMesh, CountsInconsistentOrientation) {
     std::swap(m.F(0, 1), m.F(0, 2));
     SurfaceTopology topo(m.F, int(m.V.rows()));
     int interior = 0;
-    for (int k = 0; k < 3; ++k) interior += topo.edge_face_count(topo.face_edges[0][size_t(k)]) == 2;
+    for (int k = 0; k < 3; ++k)
+      interior += topo.edge_face_count(topo.face_edges[0][size_t(k)]) == 2;
     const MeshReport r = analyze_mesh(m.V, m.F, topo);
     EXPECT_GT(interior, 0);
     EXPECT_EQ(r.inconsistent_edges, interior);
@@ -371,8 +371,8 @@ TEST(SurfaceTopology, EulerCharacteristic) {
     NamedMesh m;
     int chi;
   };
-  for (const auto& c : {Case{test::tetrahedron(), 2}, Case{test::cube(), 2},
-                        Case{test::grid(6), 1}, Case{test::two_triangles(), 2}}) {
+  for (const auto& c : {Case{test::tetrahedron(), 2}, Case{test::cube(), 2}, Case{test::grid(6), 1},
+                        Case{test::two_triangles(), 2}}) {
     const SurfaceTopology t(c.m.F, int(c.m.V.rows()));
     EXPECT_EQ(int(c.m.V.rows()) - int(t.edges.size()) + int(c.m.F.rows()), c.chi) << c.m.name;
   }

@@ -1,12 +1,11 @@
 // regions/region_graph.h: patches, borders, adjacency and corners from a face labelling.
-#include "regions/region_graph.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <map>
 #include <set>
 
+#include "regions/region_graph.h"
 #include "test_meshes.h"
 
 namespace lanteri {
@@ -46,7 +45,8 @@ void expect_borders_partition_border_edges(const NamedMesh& m, const RegionGraph
   // Directed edges of each region's faces.
   std::map<std::pair<int, int>, std::vector<int>> directed;  // (from, to) -> labels of its faces
   for (int f = 0; f < m.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) directed[{m.F(f, k), m.F(f, (k + 1) % 3)}].push_back(g.labels[size_t(f)]);
+    for (int k = 0; k < 3; ++k)
+      directed[{m.F(f, k), m.F(f, (k + 1) % 3)}].push_back(g.labels[size_t(f)]);
 
   std::map<EdgeKey, double> pair_length;
   for (const auto& p : g.borders) {
@@ -86,7 +86,8 @@ void expect_borders_partition_border_edges(const NamedMesh& m, const RegionGraph
   EXPECT_EQ(corners.size(), g.corners.size()) << "corners repeat";
   for (int v : g.corners) {
     std::set<int> sides;
-    for (int i = topo.vertex_face_offsets[size_t(v)]; i < topo.vertex_face_offsets[size_t(v) + 1]; ++i)
+    for (int i = topo.vertex_face_offsets[size_t(v)]; i < topo.vertex_face_offsets[size_t(v) + 1];
+         ++i)
       sides.insert(g.labels[size_t(topo.vertex_faces[size_t(i)])]);
     bool on_boundary = false;
     for (size_t e = 0; e < topo.edges.size(); ++e)

@@ -1,10 +1,9 @@
 // regions/vsa.h: Variational Shape Approximation (L2,1).
-#include "regions/vsa.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "regions/vsa.h"
 #include "test_meshes.h"
 
 namespace lanteri {
@@ -44,9 +43,20 @@ void expect_valid_segmentation(const NamedMesh& m, const VsaResult& r, int K) {
   EXPECT_GE(r.iterations, 1);
 }
 
-TEST(Vsa, TwentyFourConnectedRegionsOnCorpus) {
-  for (const auto& m : test::segmentation_corpus(true)) {
+TEST(Vsa, TwentyFourConnectedRegionsOnBuiltinHead) {
+  for (int sub : {3, 4}) {
+    const NamedMesh m{"builtin_head(" + std::to_string(sub) + ")", test::head(sub).V,
+                      test::head(sub).F};
     SCOPED_TRACE(m.name);
+    expect_valid_segmentation(m, run_vsa(m, 24), 24);
+  }
+}
+
+TEST(Vsa, TwentyFourConnectedRegionsOnSharedModels) {
+  LANTERI_REQUIRE_SHARED();
+  for (const char* file : {"stanford-bunny.obj", "fandisk.obj"}) {
+    SCOPED_TRACE(file);
+    const NamedMesh m = test::shared_model(file);
     expect_valid_segmentation(m, run_vsa(m, 24), 24);
   }
 }

@@ -1,103 +1,21 @@
 // stylization/coarse_energy.h, lanteri_constraints.h and region_transform.h: every residual
 // functor's autodiff Jacobian against finite differences (ceres::GradientChecker), the terms'
 // values where the paper fixes them, and the rotation / region transform they are built on.
-#include "stylization/coarse_energy.h"
-
 #include <ceres/ceres.h>
-#include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <random>
 
+#include "coarse_fixtures.h"
+#include "stylization/coarse_energy.h"
 #include "stylization/lanteri_constraints.h"
 #include "stylization/region_transform.h"
 
 namespace lanteri {
 namespace {
 
-constexpr int kAnchors = 6;
-
-// Two quads sharing the edge 1-2 (anchors 0..5), as the coarse solve sees two adjacent regions.
-RegionShape region_i() {
-  return {{{0, 1}, {1, 2}, {2, 3}, {3, 0}}, {{0, 1, 2}, {0, 2, 3}}, {0, 1, 2, 3}};
-}
-RegionShape region_j() {
-  return {{{1, 4}, {4, 5}, {5, 2}, {2, 1}}, {{1, 4, 5}, {1, 5, 2}}, {1, 2, 4, 5}};
-}
-
-// Unit squares: region j folded up by `fold` radians about the shared edge (x = 1).
-std::vector<Vec3> folded(double fold) {
-  const double c = std::cos(fold), s = std::sin(fold);
-  return {Vec3(0, 0, 0),         Vec3(1, 0, 0),         Vec3(1, 1, 0), Vec3(0, 1, 0),
-          Vec3(1 + c, 0, s), Vec3(1 + c, 1, s)};
-}
-
-// A seeded random configuration near a folded pair, in units around `scale`.
-std::vector<Vec3> random_configuration(unsigned seed, double scale = 1.0) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-0.2, 0.2), fold(0.2, 1.2);
-  std::vector<Vec3> x = folded(fold(rng));
-  const Vec3 shift(u(rng) * 10, u(rng) * 10, u(rng) * 10);
-  for (auto& p : x) p = scale * (p + Vec3(u(rng), u(rng), u(rng)) + shift);
-  return x;
-}
-
-struct Blocks {
-  std::vector<Vec3> x;
-  std::vector<const double*> ptr;
-  explicit Blocks(std::vector<Vec3> positions) : x(std::move(positions)) {
-    for (const auto& p : x) ptr.push_back(p.data());
-  }
-  double const* const* data() const { return ptr.data(); }
-};
-
-template <typename Functor>
-std::unique_ptr<ceres::CostFunction> dynamic_cost(Functor* f, int blocks, int residuals) {
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<Functor, 4>(f);
-  for (int i = 0; i < blocks; ++i) cost->AddParameterBlock(3);
-  cost->SetNumResiduals(residuals);
-  return std::unique_ptr<ceres::CostFunction>(cost);
-}
-
-std::vector<double> residuals_of(const ceres::CostFunction& cost, const Blocks& b) {
-  std::vector<double> r(size_t(cost.num_residuals()));
-  EXPECT_TRUE(cost.Evaluate(b.data(), r.data(), nullptr));
-  return r;
-}
-double squared_norm(const std::vector<double>& r) {
-  double s = 0;
-  for (double x : r) s += x * x;
-  return s;
-}
-
-// Autodiff vs central differences through ceres::GradientChecker, and a non-trivial Jacobian.
-void expect_gradients_match(const ceres::CostFunction& cost, const Blocks& b) {
-  // GradientChecker differentiates with Ridders' method; its default first step (1e-2 relative,
-  // i.e. ~0.03 on these coordinates) extrapolates to ~1e-3 relative error on the fold, so start
-  // smaller.
-  ceres::NumericDiffOptions options;
-  options.ridders_relative_initial_step_size = 1e-4;
-  ceres::GradientChecker checker(&cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), options);
-  ceres::GradientChecker::ProbeResults results;
-  const bool ok = checker.Probe(b.data(), 1e-5, &results);
-  ASSERT_TRUE(results.return_value);
-  double max_entry = 0, max_diff = 0;
-  for (size_t k = 0; k < results.jacobians.size(); ++k) {
-    max_entry = std::max(max_entry, results.jacobians[k].cwiseAbs().maxCoeff());
-    max_diff = std::max(max_diff, (results.jacobians[k] - results.numeric_jacobians[k])
-                                      .cwiseAbs()
-                                      .maxCoeff());
-  }
-  EXPECT_GT(max_entry, 1e-6) << "the Jacobian is zero: nothing was checked";
-  EXPECT_LE(max_diff, 1e-6 * std::max(1.0, max_entry)) << results.error_log;
-  // GradientChecker's own entrywise relative test; entries near zero may trip it on noise,
-  // which the scaled test above already covers.
-  if (!ok && max_diff > 1e-8 * std::max(1.0, max_entry)) ADD_FAILURE() << results.error_log;
-}
-
-double kWeight = 1.7;
-constexpr double kEps2 = 1e-20;
+using namespace test;  // NOLINT: the fixtures are this file's vocabulary
 
 class CoarseEnergy : public ::testing::TestWithParam<unsigned> {};
 
@@ -122,8 +40,8 @@ TEST_P(CoarseEnergy, AreaRatioGradient) {
 
 TEST_P(CoarseEnergy, NormalGradient) {
   const Blocks b(random_configuration(GetParam()));
-  auto cost = dynamic_cost(new NormalResidual{region_j(), {0.0, 0.6, 0.8}, &kWeight, kEps2},
-                           kAnchors, 3);
+  auto cost =
+      dynamic_cost(new NormalResidual{region_j(), {0.0, 0.6, 0.8}, &kWeight, kEps2}, kAnchors, 3);
   expect_gradients_match(*cost, b);
 }
 
@@ -142,33 +60,6 @@ TEST_P(CoarseEnergy, VertexGradient) {
   const Blocks one({b.x[2]});
   expect_gradients_match(cost, one);
 }
-
-// T(p) for a landmark blended between the two regions (and a share of outside), with the rest
-// planes taken from `rest`.
-struct LandmarkRig {
-  std::vector<Vec3> rest_normal, rest_centroid;
-  explicit LandmarkRig(const std::vector<Vec3>& rest) {
-    const Blocks b(rest);
-    for (const RegionShape& s : {region_i(), region_j()}) {
-      double n[3], c[3], area;
-      region_normal(s, b.data(), kEps2, n);
-      region_centroid_area(s, b.data(), kEps2, c, &area);
-      rest_normal.emplace_back(n[0], n[1], n[2]);
-      rest_centroid.emplace_back(c[0], c[1], c[2]);
-    }
-  }
-  LandmarkTransform at(const Vec3& p, double wi, double wj) const {
-    LandmarkTransform t;
-    t.blend.point = p;
-    t.blend.regions = {0, 1};
-    t.blend.weights = {wi, wj};
-    t.shapes = {region_i(), region_j()};
-    t.rest_normal = &rest_normal;
-    t.rest_centroid = &rest_centroid;
-    t.eps2 = kEps2;
-    return t;
-  }
-};
 
 TEST_P(CoarseEnergy, LanteriAbsoluteGradient) {
   const auto rest = random_configuration(GetParam());
@@ -203,9 +94,9 @@ TEST_P(CoarseEnergy, LanteriDistanceGradient) {
   std::mt19937 rng(GetParam() + 300);
   std::uniform_real_distribution<double> u(-0.1, 0.1);
   for (auto& p : moved) p += Vec3(u(rng), u(rng), u(rng));
-  auto cost = dynamic_cost(new LanteriDistanceResidual{rig.at(rest[3], 0.8, 0.2),
-                                                       rig.at(rest[4], 0.1, 0.9), &kWeight},
-                           kAnchors, 1);
+  auto cost = dynamic_cost(
+      new LanteriDistanceResidual{rig.at(rest[3], 0.8, 0.2), rig.at(rest[4], 0.1, 0.9), &kWeight},
+      kAnchors, 1);
   expect_gradients_match(*cost, Blocks(moved));
 }
 
@@ -219,9 +110,10 @@ TEST(CoarseEnergyValues, DihedralIsWeightTimesOnePlusCosine) {
     for (double scale : {1e-3, 1.0, 1e3}) {
       std::vector<Vec3> x = folded(fold);
       for (auto& p : x) p *= scale;
-      auto cost = dynamic_cost(
-          new DihedralExaggerationResidual{region_i(), region_j(), &kWeight, kEps2 * scale * scale * scale * scale},
-          kAnchors, 3);
+      auto cost =
+          dynamic_cost(new DihedralExaggerationResidual{region_i(), region_j(), &kWeight,
+                                                        kEps2 * scale * scale * scale * scale},
+                       kAnchors, 3);
       // n_i . n_j = cos(fold): |n_i + n_j|^2 = 2 + 2 cos(fold).
       EXPECT_NEAR(squared_norm(residuals_of(*cost, Blocks(x))), kWeight * (2 + 2 * std::cos(fold)),
                   1e-9)
@@ -253,7 +145,8 @@ TEST(CoarseEnergyValues, AreaEdgeVertexAndNormalAtAndAwayFromRest) {
   for (auto& p : doubled) p *= 2;  // area 4: r = sqrt(2 w) (1 - 4)
   EXPECT_NEAR(residuals_of(*area, Blocks(doubled))[0], std::sqrt(2 * kWeight) * -3.0, 1e-9);
 
-  ceres::AutoDiffCostFunction<EdgeLengthResidual, 1, 3, 3> edge(new EdgeLengthResidual{2.0, &kWeight});
+  ceres::AutoDiffCostFunction<EdgeLengthResidual, 1, 3, 3> edge(
+      new EdgeLengthResidual{2.0, &kWeight});
   const Blocks ab({Vec3(0, 0, 0), Vec3(0, 3, 4)});  // |e| = 5
   EXPECT_NEAR(residuals_of(edge, ab)[0], std::sqrt(2 * kWeight) * (1 - 2.5), 1e-9);
 
@@ -277,9 +170,10 @@ TEST(CoarseEnergyValues, LanteriResidualsVanishAtRestAndSeeTranslation) {
     const auto rest = random_configuration(seed);
     const LandmarkRig rig(rest);
     const auto pa = rig.at(rest[0] + Vec3(0.2, 0.3, 0), 0.7, 0.2);  // 0.1 outside
-    const auto pb = rig.at(rest[5], 0.4, 0.5);                        // 0.1 outside
+    const auto pb = rig.at(rest[5], 0.4, 0.5);                      // 0.1 outside
     auto absolute = dynamic_cost(new LanteriAbsoluteResidual{pa, 0.5, &kWeight}, kAnchors, 3);
-    auto relative = dynamic_cost(new LanteriRelativePositionResidual{pa, pb, &kWeight}, kAnchors, 3);
+    auto relative =
+        dynamic_cost(new LanteriRelativePositionResidual{pa, pb, &kWeight}, kAnchors, 3);
     auto distance = dynamic_cost(new LanteriDistanceResidual{pa, pb, &kWeight}, kAnchors, 1);
     const Blocks at_rest(rest);
     EXPECT_LE(squared_norm(residuals_of(*absolute, at_rest)), 1e-20);
@@ -290,7 +184,8 @@ TEST(CoarseEnergyValues, LanteriResidualsVanishAtRestAndSeeTranslation) {
     std::vector<Vec3> moved = rest;
     for (auto& p : moved) p += t;
     const auto ra = residuals_of(*absolute, Blocks(moved));
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(ra[size_t(k)], std::sqrt(kWeight) / 0.5 * 0.9 * t[k], 1e-9);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(ra[size_t(k)], std::sqrt(kWeight) / 0.5 * 0.9 * t[k], 1e-9);
     EXPECT_LE(squared_norm(residuals_of(*relative, Blocks(moved))), 1e-20);
     EXPECT_LE(squared_norm(residuals_of(*distance, Blocks(moved))), 1e-20);
   }
@@ -314,8 +209,12 @@ TEST(RotationBetween, RandomEqualAndOppositePairs) {
   std::normal_distribution<double> g;
   auto random_unit = [&] { return Vec3(g(rng), g(rng), g(rng)).normalized(); };
   for (int i = 0; i < 200; ++i) expect_rotation(random_unit(), random_unit(), 1e-12, 1e-12);
-  std::vector<Vec3> ns = {Vec3::UnitX(), Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitX(),
-                          Vec3(1, 1, 1).normalized(), Vec3(0.95, 0.3, 0).normalized()};
+  std::vector<Vec3> ns = {Vec3::UnitX(),
+                          Vec3::UnitY(),
+                          Vec3::UnitZ(),
+                          -Vec3::UnitX(),
+                          Vec3(1, 1, 1).normalized(),
+                          Vec3(0.95, 0.3, 0).normalized()};
   for (int i = 0; i < 20; ++i) ns.push_back(random_unit());
   for (const Vec3& n : ns) {
     // Equal: exactly the identity.

@@ -1,12 +1,11 @@
 // stylization/coarse_solve.h: the Levenberg-Marquardt solve over the anchors.
-#include "stylization/coarse_solve.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <memory>
 
 #include "abstraction/abstraction.h"
+#include "stylization/coarse_solve.h"
 #include "test_meshes.h"
 
 namespace lanteri {

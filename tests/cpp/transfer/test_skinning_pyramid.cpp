@@ -1,1 +1,248 @@
-// placeholder
+// transfer/skinning_pyramid.h: level 0 face shares, Laplacian-smoothed levels, interpolation.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+
+#include "test_meshes.h"
+#include "transfer/skinning_pyramid.h"
+
+namespace lanteri {
+namespace {
+
+using test::NamedMesh;
+
+struct Case {
+  NamedMesh mesh;
+  std::vector<int> labels;
+  int K;
+};
+
+std::vector<Case> corpus() {
+  std::vector<Case> out;
+  out.push_back({test::grid(12, 0.5), test::quadrant_labels(12), 4});
+  // Left half outside (-1): its weight goes to slot K.
+  std::vector<int> half = test::quadrant_labels(12);
+  for (int& l : half) l = (l == 1 || l == 3) ? l / 2 : -1;
+  out.push_back({test::grid(12), half, 2});
+  const NamedMesh head{"builtin_head(4)", test::head(4).V, test::head(4).F};
+  out.push_back({head, test::vsa_labels(head, 24), 24});
+  return out;
+}
+
+std::map<int, float> weights_at(const SparseWeights& w, int v) {
+  std::map<int, float> m;
+  for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) {
+    EXPECT_FALSE(m.count(w.region[i])) << "region " << w.region[i] << " twice at vertex " << v;
+    m[w.region[i]] += w.weight[i];
+  }
+  return m;
+}
+
+TEST(SkinningPyramid, LevelZeroIsEachRegionsShareOfAVertexsFaces) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    const SurfaceTopology topo(c.mesh.F, int(c.mesh.V.rows()));
+    const SkinningPyramid p(c.mesh.V, c.mesh.F, topo, c.labels, c.K);
+    EXPECT_EQ(p.region_count(), c.K);
+    for (int v = 0; v < int(c.mesh.V.rows()); ++v) {
+      std::map<int, float> expected;
+      const int b = topo.vertex_face_offsets[size_t(v)],
+                e = topo.vertex_face_offsets[size_t(v) + 1];
+      for (int i = b; i < e; ++i) {
+        const int l = c.labels[size_t(topo.vertex_faces[size_t(i)])];
+        expected[l < 0 ? c.K : l] += 1.0f / float(e - b);
+      }
+      const auto got = weights_at(p.level(0), v);
+      ASSERT_EQ(got.size(), expected.size()) << "vertex " << v;
+      for (const auto& [r, w] : expected) EXPECT_NEAR(got.at(r), w, 1e-6) << "vertex " << v;
+    }
+  }
+  // By hand on the quadrant grid: the centre vertex touches 6 faces, the grid's diagonal
+  // splits them 2 (region 0) / 1 (region 1) / 1 (region 2) / 2 (region 3).
+  const int n = 12;
+  const NamedMesh m = test::grid(n, 0.5);
+  const SurfaceTopology topo(m.F, int(m.V.rows()));
+  const SkinningPyramid p(m.V, m.F, topo, test::quadrant_labels(n), 4);
+  const auto centre = weights_at(p.level(0), test::grid_vertex(n, n / 2, n / 2));
+  ASSERT_EQ(centre.size(), 4u);
+  EXPECT_NEAR(centre.at(0), 2.0f / 6, 1e-6);
+  EXPECT_NEAR(centre.at(1), 1.0f / 6, 1e-6);
+  EXPECT_NEAR(centre.at(2), 1.0f / 6, 1e-6);
+  EXPECT_NEAR(centre.at(3), 2.0f / 6, 1e-6);
+  // A mid-line vertex between regions 0 and 1 (not on the other mid-line): 3 faces each.
+  const auto mid = weights_at(p.level(0), test::grid_vertex(n, n / 2, 2));
+  ASSERT_EQ(mid.size(), 2u);
+  EXPECT_NEAR(mid.at(0), 0.5f, 1e-6);
+  EXPECT_NEAR(mid.at(1), 0.5f, 1e-6);
+  // Inside a quadrant: one region, weight 1.
+  const auto inside = weights_at(p.level(0), test::grid_vertex(n, 1, 1));
+  ASSERT_EQ(inside.size(), 1u);
+  EXPECT_EQ(inside.at(0), 1.0f);
+}
+
+TEST(SkinningPyramid, EveryLevelIsAPartitionOfUnityAndSupportGrows) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    const SurfaceTopology topo(c.mesh.F, int(c.mesh.V.rows()));
+    const SkinningPyramid p(c.mesh.V, c.mesh.F, topo, c.labels, c.K);
+    const int nV = int(c.mesh.V.rows());
+    ASSERT_EQ(p.levels(), PyramidOptions{}.levels);
+    int previous_support = -1;
+    for (int l = 0; l < p.levels(); ++l) {
+      SCOPED_TRACE("level " + std::to_string(l));
+      const SparseWeights& w = p.level(l);
+      ASSERT_EQ(w.offsets.size(), size_t(nV) + 1);
+      int support = 0;
+      for (int v = 0; v < nV; ++v) {
+        double sum = 0;
+        for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) {
+          EXPECT_GE(w.weight[i], 0.0f);
+          EXPECT_LE(w.weight[i], 1.0f + 1e-6f);
+          EXPECT_LE(int(w.region[i]), c.K);
+          sum += w.weight[i];
+        }
+        EXPECT_NEAR(sum, 1.0, 1e-5) << "vertex " << v;
+        support += w.offsets[size_t(v) + 1] - w.offsets[size_t(v)] > 1;
+      }
+      if (previous_support >= 0) {
+        if (previous_support < nV) {
+          EXPECT_GT(support, previous_support) << "smoothing must spread the weights";
+        } else {
+          EXPECT_EQ(support, nV);
+        }
+      }
+      previous_support = support;
+    }
+    EXPECT_GT(p.bytes(), 0u);
+  }
+}
+
+TEST(SkinningPyramid, IterationsDoublePerLevel) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    const SurfaceTopology topo(c.mesh.F, int(c.mesh.V.rows()));
+    for (int max_iterations : {4096, 40}) {
+      PyramidOptions o;
+      o.max_iterations = max_iterations;
+      const SkinningPyramid p(c.mesh.V, c.mesh.F, topo, c.labels, c.K, o);
+      const auto& it = p.iterations();
+      ASSERT_EQ(int(it.size()), p.levels());
+      EXPECT_EQ(it[0], 0);
+      EXPECT_GE(it[1], 1);
+      for (size_t l = 2; l < it.size(); ++l)
+        EXPECT_EQ(it[l], std::min(max_iterations, 2 * it[l - 1])) << "level " << l;
+    }
+  }
+}
+
+// The weights depend on the mesh's connectivity and its relative radius only, not its units.
+TEST(SkinningPyramid, ScaleInvariant) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    const SurfaceTopology topo(c.mesh.F, int(c.mesh.V.rows()));
+    const SkinningPyramid base(c.mesh.V, c.mesh.F, topo, c.labels, c.K);
+    for (double s : {1e-3, 1e3}) {
+      const MatrixX3d V = c.mesh.V * s;
+      const SkinningPyramid scaled(V, c.mesh.F, topo, c.labels, c.K);
+      EXPECT_EQ(scaled.iterations(), base.iterations()) << "scale " << s;
+      for (int l = 0; l < base.levels(); ++l) {
+        EXPECT_EQ(scaled.level(l).offsets, base.level(l).offsets);
+        EXPECT_EQ(scaled.level(l).region, base.level(l).region);
+        EXPECT_EQ(scaled.level(l).weight, base.level(l).weight);
+      }
+    }
+  }
+}
+
+// Top kSlots of a level's weights at v, renormalized (what interpolate must give at s = level).
+std::map<int, float> top_slots(const SparseWeights& w, int v, bool* tie) {
+  std::vector<std::pair<float, int>> list;
+  for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i)
+    list.push_back({w.weight[i], w.region[i]});
+  std::sort(list.begin(), list.end(), std::greater<>());
+  const size_t S = BlendWeights::kSlots;
+  *tie = list.size() > S && std::abs(list[S - 1].first - list[S].first) < 1e-7f;
+  list.resize(std::min(list.size(), S));
+  float sum = 0;
+  for (const auto& [x, r] : list) sum += x;
+  std::map<int, float> out;
+  for (const auto& [x, r] : list) out[r] = x / sum;
+  return out;
+}
+
+std::map<int, float> slots_at(const BlendWeights& b, int v) {
+  std::map<int, float> out;
+  for (int s = 0; s < BlendWeights::kSlots; ++s) {
+    const size_t at = size_t(v) * BlendWeights::kSlots + size_t(s);
+    if (b.weight[at] > 0) out[b.region[at]] += b.weight[at];
+  }
+  return out;
+}
+
+TEST(SkinningPyramid, InterpolateAtALevelIsThatLevelsTopSlots) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    const SurfaceTopology topo(c.mesh.F, int(c.mesh.V.rows()));
+    const SkinningPyramid p(c.mesh.V, c.mesh.F, topo, c.labels, c.K);
+    const int nV = int(c.mesh.V.rows());
+    int truncated = 0;
+    for (int l = 0; l < p.levels(); ++l) {
+      SCOPED_TRACE("level " + std::to_string(l));
+      BlendWeights b;
+      p.interpolate(std::vector<float>(size_t(nV), float(l)), b);
+      ASSERT_EQ(b.weight.size(), size_t(nV) * BlendWeights::kSlots);
+      for (int v = 0; v < nV; ++v) {
+        bool tie = false;
+        const auto expected = top_slots(p.level(l), v, &tie);
+        truncated += p.level(l).offsets[size_t(v) + 1] - p.level(l).offsets[size_t(v)] >
+                     uint32_t(BlendWeights::kSlots);
+        if (tie) continue;
+        const auto got = slots_at(b, v);
+        ASSERT_EQ(got.size(), expected.size()) << "vertex " << v;
+        for (const auto& [r, w] : expected) EXPECT_NEAR(got.at(r), w, 1e-6) << "vertex " << v;
+      }
+    }
+    RecordProperty("vertices_with_more_than_4_regions", truncated);
+  }
+}
+
+TEST(SkinningPyramid, InterpolateBetweenLevelsAndOnASubset) {
+  for (const auto& c : corpus()) {
+    SCOPED_TRACE(c.mesh.name);
+    const SurfaceTopology topo(c.mesh.F, int(c.mesh.V.rows()));
+    const SkinningPyramid p(c.mesh.V, c.mesh.F, topo, c.labels, c.K);
+    const int nV = int(c.mesh.V.rows());
+    // A field that varies over the mesh, including values off the range (clamped).
+    std::vector<float> s(static_cast<size_t>(nV));
+    for (int v = 0; v < nV; ++v) s[size_t(v)] = -0.5f + float(v % 17) * (float(p.levels()) / 16.0f);
+    BlendWeights full;
+    p.interpolate(s, full);
+    for (int v = 0; v < nV; ++v) {
+      double sum = 0;
+      for (int k = 0; k < BlendWeights::kSlots; ++k) {
+        const float w = full.weight[size_t(v) * BlendWeights::kSlots + size_t(k)];
+        EXPECT_GE(w, 0.0f);
+        sum += w;
+      }
+      EXPECT_NEAR(sum, 1.0, 1e-5) << "vertex " << v;
+    }
+    // Refreshing a subset in place gives the same slots as the full pass.
+    BlendWeights part;
+    p.interpolate(std::vector<float>(size_t(nV), 0.0f), part);
+    std::vector<int> subset;
+    for (int v = 0; v < nV; v += 3) subset.push_back(v);
+    p.interpolate(s, subset, part);
+    for (int v : subset)
+      for (int k = 0; k < BlendWeights::kSlots; ++k) {
+        const size_t at = size_t(v) * BlendWeights::kSlots + size_t(k);
+        EXPECT_EQ(part.weight[at], full.weight[at]);
+        if (full.weight[at] > 0) {
+          EXPECT_EQ(part.region[at], full.region[at]);
+        }
+      }
+  }
+}
+
+}  // namespace
+}  // namespace lanteri
