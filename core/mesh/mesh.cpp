@@ -71,6 +71,18 @@ TriangleMesh load_mesh(const std::string& path) {
   if (!OpenMesh::IO::IOManager().read(path, importer, options))
     throw InputError("could not read '" + path + "': the file is damaged or not a valid ." + ext);
 
+  if (ext == "obj") {
+    // OpenMesh's OBJ reader skips vertex lines it cannot parse ("nan", "inf", typos), which
+    // would shift every later index: count them and refuse the file instead.
+    std::ifstream in(path);
+    std::string line;
+    size_t vertex_lines = 0;
+    while (std::getline(in, line)) vertex_lines += line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t');
+    if (vertex_lines != mesh.n_vertices())
+      throw InputError("'" + path + "': " + std::to_string(vertex_lines - mesh.n_vertices()) +
+                       " vertex lines could not be read (NaN, inf or malformed numbers): fix or "
+                       "delete those vertices first");
+  }
   TriangleMesh out;
   out.V.resize(static_cast<Eigen::Index>(mesh.n_vertices()), 3);
   for (const auto vh : mesh.vertices()) {

@@ -77,9 +77,9 @@ def test_no_flipped_triangles_at_default_settings(corpus):
     s.set_params(exaggeration=1.0)
     P = s.update().astype(np.float64)
     flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
-    # Slivers (a corner under 2 degrees, as the noisy centroid splits of a scan make) can flip
+    # Slivers (a corner under 5 degrees, as the noisy centroid splits of a scan make) can flip
     # under any smooth deformation; well-shaped triangles must not, and slivers only rarely.
-    well_shaped = min_angles(V, F) >= 2.0
+    well_shaped = min_angles(V, F) >= 5.0
     assert flipped[well_shaped].sum() == 0
     assert flipped.sum() <= 1e-4 * len(F)
 

@@ -1,0 +1,104 @@
+"""Segmentation (VSA) and the abstracted mesh through the Python API, on the bunny, fandisk,
+an ICT head scan and the built-in bust."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import lanteri
+
+
+@pytest.fixture(params=["bunny", "fandisk", "head_scan", "builtin_head"])
+def mesh(request):
+    V, F, *_ = request.getfixturevalue(request.param)
+    return V, F
+
+
+def face_adjacency(F: np.ndarray) -> np.ndarray:
+    """Pairs of faces sharing a manifold edge."""
+    e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    faces = np.tile(np.arange(len(F)), 3)
+    key = e[:, 0].astype(np.int64) * (F.max() + 1) + e[:, 1]
+    order = np.argsort(key, kind="stable")
+    key, faces = key[order], faces[order]
+    same = np.flatnonzero(key[1:] == key[:-1])
+    return np.stack([faces[same], faces[same + 1]], axis=1)
+
+
+def components_per_label(labels: np.ndarray, pairs: np.ndarray) -> dict:
+    parent = np.arange(len(labels))
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for a, b in pairs[labels[pairs[:, 0]] == labels[pairs[:, 1]]]:
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([find(f) for f in range(len(labels))])
+    return {int(r): len(set(roots[labels == r])) for r in np.unique(labels)}
+
+
+def test_vsa_covers_every_face_with_connected_regions(mesh):
+    V, F = mesh
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    assert labels.shape == (len(F),) and labels.min() == 0 and labels.max() == 23
+    assert len(np.unique(labels)) == 24
+    assert set(components_per_label(labels, face_adjacency(F)).values()) == {1}
+
+
+def test_vsa_is_deterministic_and_scale_invariant(mesh):
+    V, F = mesh
+    labels = lanteri.segment_vsa(V, F, regions=24, seed=5)
+    assert (labels == lanteri.segment_vsa(V, F, regions=24, seed=5)).all()
+    assert (labels == lanteri.segment_vsa(V * 1e-3, F, regions=24, seed=5)).all()
+    assert (labels == lanteri.segment_vsa(V * 1e3, F, regions=24, seed=5)).all()
+
+
+def test_coarse_triangles_do_not_flip_in_their_plane(mesh):
+    V, F = mesh
+    a = lanteri.abstract(V, F, lanteri.segment_vsa(V, F, regions=24))
+    P = a.anchor_positions
+    T = a.coarse_triangles
+    n = np.cross(P[T[:, 1]] - P[T[:, 0]], P[T[:, 2]] - P[T[:, 0]])
+    along = np.sum(n * a.region_normals[a.coarse_triangle_regions], axis=1)
+    assert (along > 0).all(), f"{(along <= 0).sum()} of {len(T)} coarse triangles flipped"
+    # Every region is displayed.
+    assert set(a.coarse_triangle_regions) == set(range(a.region_count))
+
+
+def test_anchors_lie_on_borders_and_corners_are_anchors(mesh):
+    V, F = mesh
+    a = lanteri.abstract(V, F, lanteri.segment_vsa(V, F, regions=24))
+    border_vertices = set()
+    for b in a.borders:
+        border_vertices.update(b.vertices)
+    assert set(a.anchors.tolist()) <= border_vertices
+    assert set(a.corners) <= set(a.anchors.tolist())
+    assert all(len(r) >= 3 for r in a.region_anchors)
+    assert np.allclose(np.linalg.norm(a.region_normals, axis=1), 1.0)
+
+
+def test_fandisk_borders_follow_its_creases(fandisk):
+    V, F = fandisk
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    pairs = face_adjacency(F)
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    dihedral = np.degrees(np.arccos(np.clip(np.sum(n[pairs[:, 0]] * n[pairs[:, 1]], 1), -1, 1)))
+    sharp = dihedral > 30
+    border = labels[pairs[:, 0]] != labels[pairs[:, 1]]
+    share_border, share_all = sharp[border].mean(), sharp.mean()
+    assert share_border > 5 * share_all, (share_border, share_all)
+
+
+def test_abstraction_size_suits_the_solve(head_scan):
+    V, F, _ = head_scan
+    a = lanteri.abstract(V, F, lanteri.segment_vsa(V, F, regions=24))
+    # The paper's abstracted meshes have fewer than 100 vertices for 32 planes.
+    assert 40 <= len(a.anchors) <= 150
+    assert a.anchor_fixed.any() and not a.anchor_fixed.all()  # the open neck and eyes are fixed
