@@ -29,6 +29,18 @@ try:
         segment_vsa,
     )
 
+    __all__ = [
+        "LANDMARK_NAMES",
+        "Abstraction",
+        "InputError",
+        "Stylizer",
+        "abstract",
+        "builtin_head",
+        "check_mesh",
+        "load_mesh",
+        "save_mesh",
+        "segment_vsa",
+    ]
     CORE_ERROR = None
 except ImportError as error:  # the native core is missing or built for another Python
     CORE_ERROR = error

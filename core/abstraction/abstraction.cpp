@@ -6,6 +6,7 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <list>
 #include <map>
@@ -206,67 +207,123 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
     if (!changed) break;
   }
 
-  // Anchors and coarse edges from the splits.
-  for (size_t bi = 0; bi < g.borders.size(); ++bi) {
-    const auto& b = g.borders[bi];
-    abs.border_anchor_index[bi] = split[bi];
-    std::vector<int> ids;
-    for (int pos : split[bi]) ids.push_back(anchor_at(b.vertices[size_t(pos)]));
-    for (size_t s = 0; s + 1 < ids.size(); ++s)
-      abs.edges.push_back({ids[s], ids[s + 1], b.region, b.other, int(bi)});
-  }
-  const int A = int(abs.anchor_vertex.size());
-  abs.anchor_position.resize(A, 3);
-  abs.anchor_fixed.assign(size_t(A), 0);
-  for (int a = 0; a < A; ++a) abs.anchor_position.row(a) = V.row(abs.anchor_vertex[size_t(a)]);
-  abs.region_anchors.assign(size_t(K), {});
-  abs.region_loop_edges.assign(size_t(K), {});
-  for (const auto& e : abs.edges) {
-    if (e.other < 0)
-      for (int a : {e.a, e.b}) abs.anchor_fixed[size_t(a)] = 1;
-    abs.region_loop_edges[size_t(e.region)].push_back({e.a, e.b});
-    if (e.other >= 0) abs.region_loop_edges[size_t(e.other)].push_back({e.b, e.a});
-  }
-  for (int r = 0; r < K; ++r) {
-    auto& list = abs.region_anchors[size_t(r)];
-    for (const auto& e : abs.region_loop_edges[size_t(r)]) list.insert(list.end(), {e[0], e[1]});
-    std::sort(list.begin(), list.end());
-    list.erase(std::unique(list.begin(), list.end()), list.end());
-  }
+  // Anchors, coarse edges and the display triangulation. Where a region's anchor loop crosses
+  // itself in the region's plane, both crossing segments get another anchor and all is redone.
+  constexpr int kMaxFoldPasses = 6;
+  size_t previous_crossings = SIZE_MAX;
+  for (int pass = 0;; ++pass) {
+    abs.anchor_vertex.clear();
+    anchor_of_vertex.clear();
+    abs.edges.clear();
+    abs.triangles.clear();
+    abs.triangle_region.clear();
+    for (int c : g.corners) anchor_at(c);
+    std::vector<int> edge_segment;  // position of each coarse edge along its polyline
+    for (size_t bi = 0; bi < g.borders.size(); ++bi) {
+      const auto& b = g.borders[bi];
+      abs.border_anchor_index[bi] = split[bi];
+      std::vector<int> ids;
+      for (int pos : split[bi]) ids.push_back(anchor_at(b.vertices[size_t(pos)]));
+      for (size_t s = 0; s + 1 < ids.size(); ++s) {
+        abs.edges.push_back({ids[s], ids[s + 1], b.region, b.other, int(bi)});
+        edge_segment.push_back(int(s));
+      }
+    }
+    const int A = int(abs.anchor_vertex.size());
+    abs.anchor_position.resize(A, 3);
+    abs.anchor_fixed.assign(size_t(A), 0);
+    for (int a = 0; a < A; ++a) abs.anchor_position.row(a) = V.row(abs.anchor_vertex[size_t(a)]);
+    abs.region_anchors.assign(size_t(K), {});
+    abs.region_loop_edges.assign(size_t(K), {});
+    std::vector<std::vector<int>> region_edge_ids(static_cast<size_t>(K));
+    for (size_t ei = 0; ei < abs.edges.size(); ++ei) {
+      const auto& e = abs.edges[ei];
+      if (e.other < 0)
+        for (int a : {e.a, e.b}) abs.anchor_fixed[size_t(a)] = 1;
+      abs.region_loop_edges[size_t(e.region)].push_back({e.a, e.b});
+      region_edge_ids[size_t(e.region)].push_back(int(ei));
+      if (e.other >= 0) {
+        abs.region_loop_edges[size_t(e.other)].push_back({e.b, e.a});
+        region_edge_ids[size_t(e.other)].push_back(int(ei));
+      }
+    }
+    for (int r = 0; r < K; ++r) {
+      auto& list = abs.region_anchors[size_t(r)];
+      for (const auto& e : abs.region_loop_edges[size_t(r)]) list.insert(list.end(), {e[0], e[1]});
+      std::sort(list.begin(), list.end());
+      list.erase(std::unique(list.begin(), list.end()), list.end());
+    }
 
-  // Display triangulation: each region's anchor loops, constrained Delaunay in its plane.
-  int folded = 0;
-  for (int r = 0; r < K; ++r) {
-    if (abs.region_loop_edges[size_t(r)].empty()) continue;
-    const Vec3 n = abs.plane_normal.row(r);
-    const Vec3 e1 = n.unitOrthogonal(), e2 = n.cross(e1);
-    const Vec3 c = abs.plane_centroid.row(r);
-    Cdt cdt;
-    std::unordered_map<int, Cdt::Vertex_handle> handle;
-    for (int a : abs.region_anchors[size_t(r)]) {
-      const Vec3 p = abs.anchor_position.row(a).transpose() - c;
-      auto vh = cdt.insert(Kernel::Point_2(p.dot(e1), p.dot(e2)));
-      vh->info().id = a;
-      handle[a] = vh;
+    int folded = 0;
+    std::set<std::pair<size_t, int>> crossing;  // (polyline, segment) to split
+    for (int r = 0; r < K; ++r) {
+      if (abs.region_loop_edges[size_t(r)].empty()) continue;
+      const Vec3 n = abs.plane_normal.row(r);
+      const Vec3 e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+      const Vec3 c = abs.plane_centroid.row(r);
+      Cdt cdt;
+      std::unordered_map<int, Cdt::Vertex_handle> handle;
+      std::unordered_map<int, Eigen::Vector2d> planar;
+      for (int a : abs.region_anchors[size_t(r)]) {
+        const Vec3 p = abs.anchor_position.row(a).transpose() - c;
+        planar[a] = Eigen::Vector2d(p.dot(e1), p.dot(e2));
+        auto vh = cdt.insert(Kernel::Point_2(p.dot(e1), p.dot(e2)));
+        vh->info().id = a;
+        handle[a] = vh;
+      }
+      for (const auto& e : abs.region_loop_edges[size_t(r)])
+        if (handle[e[0]] != handle[e[1]]) cdt.insert_constraint(handle[e[0]], handle[e[1]]);
+      mark_domains(cdt);
+      const bool bad = int(cdt.number_of_vertices()) != int(abs.region_anchors[size_t(r)].size());
+      for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
+        if (!f->info().inside()) continue;
+        const std::array<int, 3> t{f->vertex(0)->info().id, f->vertex(1)->info().id,
+                                   f->vertex(2)->info().id};
+        if (t[0] < 0 || t[1] < 0 || t[2] < 0) continue;  // touches a crossing point
+        abs.triangles.push_back(t);
+        abs.triangle_region.push_back(r);
+      }
+      if (!bad) continue;
+      ++folded;
+      // Which segments cross (sharing no anchor) in the plane.
+      auto orient = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+        const double d = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
+        return (d > 0) - (d < 0);
+      };
+      const auto& ids = region_edge_ids[size_t(r)];
+      for (size_t x = 0; x < ids.size(); ++x)
+        for (size_t y = x + 1; y < ids.size(); ++y) {
+          const auto& ex = abs.edges[size_t(ids[x])];
+          const auto& ey = abs.edges[size_t(ids[y])];
+          if (ex.a == ey.a || ex.a == ey.b || ex.b == ey.a || ex.b == ey.b) continue;
+          const auto &p1 = planar[ex.a], &p2 = planar[ex.b], &q1 = planar[ey.a], &q2 = planar[ey.b];
+          if (orient(p1, p2, q1) * orient(p1, p2, q2) <= 0 &&
+              orient(q1, q2, p1) * orient(q1, q2, p2) <= 0) {
+            crossing.insert({size_t(ex.border), edge_segment[size_t(ids[x])]});
+            crossing.insert({size_t(ey.border), edge_segment[size_t(ids[y])]});
+          }
+        }
     }
-    for (const auto& e : abs.region_loop_edges[size_t(r)])
-      if (handle[e[0]] != handle[e[1]]) cdt.insert_constraint(handle[e[0]], handle[e[1]]);
-    mark_domains(cdt);
-    bool bad = int(cdt.number_of_vertices()) != int(abs.region_anchors[size_t(r)].size());
-    for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
-      if (!f->info().inside()) continue;
-      const std::array<int, 3> t{f->vertex(0)->info().id, f->vertex(1)->info().id,
-                                 f->vertex(2)->info().id};
-      if (t[0] < 0 || t[1] < 0 || t[2] < 0) continue;  // touches a crossing point
-      abs.triangles.push_back(t);
-      abs.triangle_region.push_back(r);
+    // Splitting stops helping where a region truly wraps around (no plane sees it unfolded).
+    bool changed = false;
+    if (folded && pass < kMaxFoldPasses && crossing.size() < previous_crossings)
+      for (auto it = crossing.rbegin(); it != crossing.rend(); ++it) {  // back to front
+        const auto [bi, seg] = *it;
+        const int i0 = split[bi][size_t(seg)], i1 = split[bi][size_t(seg) + 1];
+        const int mid = farthest_inside(bi, i0, i1);
+        if (mid < 0) continue;
+        split[bi].insert(split[bi].begin() + seg + 1, mid);
+        changed = true;
+      }
+    previous_crossings = crossing.size();
+    if (!changed) {
+      if (folded)
+        abs.warnings.push_back(std::to_string(folded) +
+                               " regions have borders that cross in their own plane; their display "
+                               "triangles may overlap (use more regions)");
+      break;
     }
-    if (bad) ++folded;
   }
-  if (folded)
-    abs.warnings.push_back(std::to_string(folded) +
-                           " regions have borders that cross in their own plane; their display "
-                           "triangles may overlap (use more regions)");
   return abs;
 }
 

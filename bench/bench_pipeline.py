@@ -1,0 +1,131 @@
+"""Speed figures for the pipeline, medians over repeated runs on this machine.
+
+    scripts/bench.sh                 # all meshes
+    scripts/bench.sh --quick         # fewer repetitions
+    scripts/bench.sh --json out.json # also write the figures as JSON
+
+Meshes: the Stanford bunny (36k vertices) and a 375k-vertex remesh of it, and ICT head scans
+re-triangulated to 30k and 375k vertices (all from ../shared); without ../shared, the built-in
+bust at ~40k vertices and a 4x subdivision of it stand in.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests" / "python"))
+sys.path.insert(0, str(HERE.parent / "addon"))
+
+import lanteri  # noqa: E402
+import meshgen  # noqa: E402
+
+
+def median_time(fn, runs: int) -> float:
+    times = []
+    for _ in range(runs):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def meshes():
+    rng = np.random.default_rng(0)
+    try:
+        bunny = meshgen.model_mesh("stanford-bunny")
+        yield "bunny", bunny[0], bunny[1], None
+        yield "bunny-375k", *meshgen.retriangulate_to(*bunny, 375000, rng), None
+        yield "head-30k", *meshgen.head_scan(30000, seed=0)
+        yield "head-375k", *meshgen.head_scan(375000, seed=0)
+    except meshgen.SharedDataMissing as error:
+        print(f"(../shared absent: {error}; using the built-in bust)")
+        V, F, lm = lanteri.builtin_head(6)
+        yield "builtin-head", V, F, lm
+        V4, F4 = meshgen.subdivide_midpoint(V, F)
+        yield "builtin-head-x4", V4, F4, lm
+
+
+def bench_mesh(name, V, F, landmarks, quick: bool) -> dict:
+    big = len(V) > 200000
+    runs = 1 if quick else (3 if big else 7)
+    r = {"mesh": name, "vertices": len(V), "faces": len(F)}
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    r["vsa_s"] = median_time(lambda: lanteri.segment_vsa(V, F, regions=24), runs)
+    r["abstraction_s"] = median_time(lambda: lanteri.abstract(V, F, labels), runs)
+    holder = {}
+
+    def setup():
+        holder["s"] = lanteri.Stylizer(V, F, labels, landmarks)
+
+    r["setup_s"] = median_time(setup, 1 if quick else (2 if big else 3))
+    s = holder["s"]
+    r["setup_split_s"] = dict(s.setup_seconds)
+    r["anchors"] = int(len(s.abstraction.anchors))
+    r["memory_bytes_per_vertex"] = s.memory_bytes / len(V)
+    # Interactive updates: each changes lambda_d, so the coarse solve runs.
+    for warm in (1.0, 1.2, 0.9):
+        s.set_params(exaggeration=warm)
+        s.update()
+    rows = []
+    for i in range(10 if quick else 30):
+        s.set_params(exaggeration=1.0 + 0.2 * np.sin(i))
+        t = time.perf_counter()
+        s.update()
+        total = time.perf_counter() - t
+        rows.append((total, s.timings["solve"], s.timings["blend"], s.last_solve["iterations"]))
+    a = np.array(rows)
+    r["update_s"] = float(np.median(a[:, 0]))
+    r["update_solve_s"] = float(np.median(a[:, 1]))
+    r["update_blend_s"] = float(np.median(a[:, 2]))
+    r["solver_iterations"] = float(np.median(a[:, 3]))
+    # Transfer-only changes: planarization (blend), global smoothing (weights + blend), and one
+    # border's smoothing (two regions' fields + their vertices' weights + blend).
+    def timed(change):
+        out = []
+        for i in range(5 if quick else 15):
+            change(i)
+            t = time.perf_counter()
+            s.update()
+            out.append((time.perf_counter() - t, s.timings["weights"], s.timings["blend"]))
+        return np.median(np.array(out), axis=0)
+
+    r["planarize_update_s"] = float(timed(lambda i: s.set_params(planarize=0.1 + 0.02 * i))[0])
+    t, w, b = timed(lambda i: s.set_params(smoothing=1.0 + 0.1 * i))
+    r["smoothing_update_s"], r["smoothing_weights_s"] = float(t), float(w)
+    i, j = s.abstraction.adjacency[0]
+    t, w, b = timed(lambda k: s.set_border(int(i), int(j), smoothing=2.0 + 0.1 * k))
+    r["border_smoothing_update_s"], r["border_smoothing_weights_s"] = float(t), float(w)
+    return r
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    results = []
+    print(f"{'mesh':12s} {'#V':>7s} {'VSA':>7s} {'abstr':>7s} {'setup':>7s} {'update':>8s} "
+          f"{'solve':>8s} {'blend':>8s} {'it':>3s} {'planar':>8s} {'smooth':>8s} {'border':>8s} {'B/V':>5s}")
+    for name, V, F, lm in meshes():
+        r = bench_mesh(name, V, F, lm, args.quick)
+        results.append(r)
+        ms = lambda k: f"{1e3 * r[k]:7.2f}ms"  # noqa: E731
+        print(f"{name:12s} {r['vertices']:7d} {r['vsa_s']:6.2f}s {r['abstraction_s']:6.3f}s "
+              f"{r['setup_s']:6.2f}s {ms('update_s')} {ms('update_solve_s')} {ms('update_blend_s')} "
+              f"{r['solver_iterations']:3.0f} {ms('planarize_update_s')} {ms('smoothing_update_s')} "
+              f"{ms('border_smoothing_update_s')} {r['memory_bytes_per_vertex']:5.0f}", flush=True)
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
