@@ -37,6 +37,11 @@ def median_time(fn, runs: int) -> float:
     return statistics.median(times)
 
 
+def resident_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * 4096
+
+
 def meshes():
     rng = np.random.default_rng(0)
     try:
@@ -65,6 +70,10 @@ def bench_mesh(name, V, F, landmarks, quick: bool) -> dict:
     def setup():
         holder["s"] = lanteri.Stylizer(V, F, labels, landmarks)
 
+    before = resident_bytes()
+    setup()
+    r["rss_added_bytes_per_vertex"] = (resident_bytes() - before) / len(V)
+    holder.clear()
     r["setup_s"] = median_time(setup, 1 if quick else (2 if big else 3))
     s = holder["s"]
     r["setup_split_s"] = dict(s.setup_seconds)
@@ -113,7 +122,7 @@ def main() -> int:
     args = parser.parse_args()
     results = []
     print(f"{'mesh':12s} {'#V':>7s} {'VSA':>7s} {'abstr':>7s} {'setup':>7s} {'update':>8s} "
-          f"{'solve':>8s} {'blend':>8s} {'it':>3s} {'planar':>8s} {'smooth':>8s} {'border':>8s} {'B/V':>5s}")
+          f"{'solve':>8s} {'blend':>8s} {'it':>3s} {'planar':>8s} {'smooth':>8s} {'border':>8s} {'B/V':>5s} {'RSS/V':>5s}")
     for name, V, F, lm in meshes():
         r = bench_mesh(name, V, F, lm, args.quick)
         results.append(r)
@@ -121,7 +130,8 @@ def main() -> int:
         print(f"{name:12s} {r['vertices']:7d} {r['vsa_s']:6.2f}s {r['abstraction_s']:6.3f}s "
               f"{r['setup_s']:6.2f}s {ms('update_s')} {ms('update_solve_s')} {ms('update_blend_s')} "
               f"{r['solver_iterations']:3.0f} {ms('planarize_update_s')} {ms('smoothing_update_s')} "
-              f"{ms('border_smoothing_update_s')} {r['memory_bytes_per_vertex']:5.0f}", flush=True)
+              f"{ms('border_smoothing_update_s')} {r['memory_bytes_per_vertex']:5.0f} "
+              f"{r['rss_added_bytes_per_vertex']:5.0f}", flush=True)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
     return 0

@@ -30,58 +30,76 @@ void bind_regions(py::module_& m) {
       .def_readonly("length", &BorderPolyline::length);
 
   py::class_<Abstraction, std::shared_ptr<Abstraction>>(m, "Abstraction")
-      .def_property_readonly("region_count", [](const Abstraction& a) { return a.graph.region_count; })
-      .def_property_readonly("labels", [](const Abstraction& a) {
-        return py::array_t<int>(py::ssize_t(a.graph.labels.size()), a.graph.labels.data());
-      })
-      .def_property_readonly("anchors", [](const Abstraction& a) {
-        return py::array_t<int>(py::ssize_t(a.anchor_vertex.size()), a.anchor_vertex.data());
-      })
+      .def_property_readonly("region_count",
+                             [](const Abstraction& a) { return a.graph.region_count; })
+      .def_property_readonly("labels",
+                             [](const Abstraction& a) {
+                               return py::array_t<int>(py::ssize_t(a.graph.labels.size()),
+                                                       a.graph.labels.data());
+                             })
+      .def_property_readonly("anchors",
+                             [](const Abstraction& a) {
+                               return py::array_t<int>(py::ssize_t(a.anchor_vertex.size()),
+                                                       a.anchor_vertex.data());
+                             })
       .def_readonly("anchor_positions", &Abstraction::anchor_position)
-      .def_property_readonly("anchor_fixed", [](const Abstraction& a) {
-        py::array_t<bool> out(py::ssize_t(a.anchor_fixed.size()));
-        for (size_t i = 0; i < a.anchor_fixed.size(); ++i) out.mutable_at(py::ssize_t(i)) = a.anchor_fixed[i];
-        return out;
-      })
-      .def_property_readonly("adjacency", [](const Abstraction& a) {
-        py::array_t<int> out({py::ssize_t(a.graph.adjacency.size()), py::ssize_t(2)});
-        for (size_t i = 0; i < a.graph.adjacency.size(); ++i) {
-          out.mutable_at(py::ssize_t(i), 0) = a.graph.adjacency[i].i;
-          out.mutable_at(py::ssize_t(i), 1) = a.graph.adjacency[i].j;
-        }
-        return out;
-      })
-      .def_property_readonly("border_lengths", [](const Abstraction& a) {
-        py::array_t<double> out(py::ssize_t(a.graph.adjacency.size()));
-        for (size_t i = 0; i < a.graph.adjacency.size(); ++i)
-          out.mutable_at(py::ssize_t(i)) = a.graph.adjacency[i].length;
-        return out;
-      })
+      .def_property_readonly("anchor_fixed",
+                             [](const Abstraction& a) {
+                               py::array_t<bool> out(py::ssize_t(a.anchor_fixed.size()));
+                               for (size_t i = 0; i < a.anchor_fixed.size(); ++i)
+                                 out.mutable_at(py::ssize_t(i)) = a.anchor_fixed[i];
+                               return out;
+                             })
+      .def_property_readonly(
+          "adjacency",
+          [](const Abstraction& a) {
+            py::array_t<int> out({py::ssize_t(a.graph.adjacency.size()), py::ssize_t(2)});
+            for (size_t i = 0; i < a.graph.adjacency.size(); ++i) {
+              out.mutable_at(py::ssize_t(i), 0) = a.graph.adjacency[i].i;
+              out.mutable_at(py::ssize_t(i), 1) = a.graph.adjacency[i].j;
+            }
+            return out;
+          })
+      .def_property_readonly("border_lengths",
+                             [](const Abstraction& a) {
+                               py::array_t<double> out(py::ssize_t(a.graph.adjacency.size()));
+                               for (size_t i = 0; i < a.graph.adjacency.size(); ++i)
+                                 out.mutable_at(py::ssize_t(i)) = a.graph.adjacency[i].length;
+                               return out;
+                             })
       .def_readonly("region_normals", &Abstraction::plane_normal)
       .def_readonly("region_centroids", &Abstraction::plane_centroid)
-      .def_property_readonly("region_areas", [](const Abstraction& a) { return a.graph.region_area; })
-      .def_property_readonly("coarse_triangles", [](const Abstraction& a) {
-        py::array_t<int> out({py::ssize_t(a.triangles.size()), py::ssize_t(3)});
-        for (size_t i = 0; i < a.triangles.size(); ++i)
-          for (int k = 0; k < 3; ++k) out.mutable_at(py::ssize_t(i), k) = a.triangles[i][size_t(k)];
-        return out;
-      })
-      .def_property_readonly("coarse_triangle_regions", [](const Abstraction& a) {
-        return py::array_t<int>(py::ssize_t(a.triangle_region.size()), a.triangle_region.data());
-      })
-      .def_property_readonly("coarse_edges", [](const Abstraction& a) {
-        py::array_t<int> out({py::ssize_t(a.edges.size()), py::ssize_t(4)});
-        for (size_t i = 0; i < a.edges.size(); ++i) {
-          out.mutable_at(py::ssize_t(i), 0) = a.edges[i].a;
-          out.mutable_at(py::ssize_t(i), 1) = a.edges[i].b;
-          out.mutable_at(py::ssize_t(i), 2) = a.edges[i].region;
-          out.mutable_at(py::ssize_t(i), 3) = a.edges[i].other;
-        }
-        return out;
-      })
+      .def_property_readonly("region_areas",
+                             [](const Abstraction& a) { return a.graph.region_area; })
+      .def_property_readonly(
+          "coarse_triangles",
+          [](const Abstraction& a) {
+            py::array_t<int> out({py::ssize_t(a.triangles.size()), py::ssize_t(3)});
+            for (size_t i = 0; i < a.triangles.size(); ++i)
+              for (int k = 0; k < 3; ++k)
+                out.mutable_at(py::ssize_t(i), k) = a.triangles[i][size_t(k)];
+            return out;
+          })
+      .def_property_readonly("coarse_triangle_regions",
+                             [](const Abstraction& a) {
+                               return py::array_t<int>(py::ssize_t(a.triangle_region.size()),
+                                                       a.triangle_region.data());
+                             })
+      .def_property_readonly("coarse_edges",
+                             [](const Abstraction& a) {
+                               py::array_t<int> out({py::ssize_t(a.edges.size()), py::ssize_t(4)});
+                               for (size_t i = 0; i < a.edges.size(); ++i) {
+                                 out.mutable_at(py::ssize_t(i), 0) = a.edges[i].a;
+                                 out.mutable_at(py::ssize_t(i), 1) = a.edges[i].b;
+                                 out.mutable_at(py::ssize_t(i), 2) = a.edges[i].region;
+                                 out.mutable_at(py::ssize_t(i), 3) = a.edges[i].other;
+                               }
+                               return out;
+                             })
       .def_property_readonly("borders", [](const Abstraction& a) { return a.graph.borders; })
       .def_property_readonly("corners", [](const Abstraction& a) { return a.graph.corners; })
-      .def_property_readonly("region_anchors", [](const Abstraction& a) { return a.region_anchors; })
+      .def_property_readonly("region_anchors",
+                             [](const Abstraction& a) { return a.region_anchors; })
       .def_readonly("warnings", &Abstraction::warnings);
 
   m.def(

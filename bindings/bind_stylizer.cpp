@@ -39,10 +39,9 @@ void bind_stylizer(py::module_& m) {
       .def_readonly("face", &Landmark::face)
       .def_readonly("barycentric", &Landmark::barycentric);
 
-  m.def("landmark_from_point",
-        [](VRef V, FRef F, const std::string& name, const Vec3& p) {
-          return landmark_from_point(V, F, name, p);
-        });
+  m.def("landmark_from_point", [](VRef V, FRef F, const std::string& name, const Vec3& p) {
+    return landmark_from_point(V, F, name, p);
+  });
 
   py::class_<Stylizer>(m, "Stylizer")
       .def(py::init([](VRef V, FRef F, const std::vector<int>& labels,
@@ -54,11 +53,10 @@ void bind_stylizer(py::module_& m) {
              p.first_radius = first_radius;
              p.levels = levels;
              py::gil_scoped_release release;
-             return std::make_unique<Stylizer>(MatrixX3d(V), MatrixX3i(F), labels, landmarks, a, p);
+             return std::make_unique<Stylizer>(V, F, labels, landmarks, a, p);
            }),
            py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
-           py::arg("chord_tolerance") = 0.2, py::arg("first_radius") = 0.004,
-           py::arg("levels") = 7)
+           py::arg("chord_tolerance") = 0.2, py::arg("first_radius") = 0.004, py::arg("levels") = 7)
       .def("set_params",
            [](Stylizer& s, const py::kwargs& kw) {
              StyleParams p = s.params();
@@ -70,16 +68,26 @@ void bind_stylizer(py::module_& m) {
                }
                const double x = item.second.cast<double>();
                if (!std::isfinite(x)) throw InputError(key + " must be a finite number");
-               if (key == "exaggeration") p.coarse.exaggeration = x;
-               else if (key == "planarity") p.coarse.planarity = x;
-               else if (key == "area") p.coarse.area = x;
-               else if (key == "edge") p.coarse.edge = x;
-               else if (key == "vertex") p.coarse.vertex = x;
-               else if (key == "normal") p.coarse.normal = x;
-               else if (key == "lanteri_weight") p.coarse.lanteri_weight = x;
-               else if (key == "planarize") p.planarize = x;
-               else if (key == "smoothing") p.smoothing = x;
-               else throw InputError("unknown parameter '" + key + "'");
+               if (key == "exaggeration")
+                 p.coarse.exaggeration = x;
+               else if (key == "planarity")
+                 p.coarse.planarity = x;
+               else if (key == "area")
+                 p.coarse.area = x;
+               else if (key == "edge")
+                 p.coarse.edge = x;
+               else if (key == "vertex")
+                 p.coarse.vertex = x;
+               else if (key == "normal")
+                 p.coarse.normal = x;
+               else if (key == "lanteri_weight")
+                 p.coarse.lanteri_weight = x;
+               else if (key == "planarize")
+                 p.planarize = x;
+               else if (key == "smoothing")
+                 p.smoothing = x;
+               else
+                 throw InputError("unknown parameter '" + key + "'");
              }
              s.set_params(p);
            })
@@ -103,7 +111,8 @@ void bind_stylizer(py::module_& m) {
           "set_border",
           [](Stylizer& s, int i, int j, std::optional<double> exaggeration,
              std::optional<double> smoothing) {
-            s.set_border(i, j, exaggeration.value_or(std::nan("")), smoothing.value_or(std::nan("")));
+            s.set_border(i, j, exaggeration.value_or(std::nan("")),
+                         smoothing.value_or(std::nan("")));
           },
           py::arg("i"), py::arg("j"), py::arg("exaggeration") = py::none(),
           py::arg("smoothing") = py::none())
@@ -113,23 +122,24 @@ void bind_stylizer(py::module_& m) {
             s.set_region(r, planarize.value_or(std::nan("")));
           },
           py::arg("r"), py::arg("planarize") = py::none())
-      .def(
-          "update",
-          [](py::object self) {
-            Stylizer& s = self.cast<Stylizer&>();
-            const MatrixX3f* out;
-            {
-              py::gil_scoped_release release;
-              out = &s.update();
-            }
-            // A read-only view of the Stylizer's own buffer, rewritten by the next update().
-            py::array_t<float> view({out->rows(), Eigen::Index(3)},
-                                    {Eigen::Index(3 * sizeof(float)), Eigen::Index(sizeof(float))},
-                                    out->data(), self);
-            py::detail::array_proxy(view.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-            return view;
-          })
-      .def_property_readonly("last_solve", [](const Stylizer& s) { return report_dict(s.last_solve()); })
+      .def("update",
+           [](py::object self) {
+             Stylizer& s = self.cast<Stylizer&>();
+             const MatrixX3f* out;
+             {
+               py::gil_scoped_release release;
+               out = &s.update();
+             }
+             // A read-only view of the Stylizer's own buffer, rewritten by the next update().
+             py::array_t<float> view({out->rows(), Eigen::Index(3)},
+                                     {Eigen::Index(3 * sizeof(float)), Eigen::Index(sizeof(float))},
+                                     out->data(), self);
+             py::detail::array_proxy(view.ptr())->flags &=
+                 ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+             return view;
+           })
+      .def_property_readonly("last_solve",
+                             [](const Stylizer& s) { return report_dict(s.last_solve()); })
       .def_property_readonly("timings",
                              [](const Stylizer& s) {
                                const auto& t = s.last_timings();
@@ -145,24 +155,36 @@ void bind_stylizer(py::module_& m) {
       .def_readonly("setup_seconds", &Stylizer::setup_seconds)
       .def_property_readonly("memory_bytes", &Stylizer::bytes)
       .def_property_readonly("warnings", &Stylizer::warnings)
-      .def_property_readonly("abstraction",
-                             [](const Stylizer& s) { return std::make_shared<Abstraction>(s.abstraction()); })
-      .def_property_readonly("anchors_input", [](const Stylizer& s) { return s.solver().input_anchors(); })
-      .def_property_readonly("anchors_rest", [](const Stylizer& s) { return s.solver().rest_anchors(); })
-      .def_property_readonly("anchors_current", [](const Stylizer& s) { return s.solver().current_anchors(); })
-      .def_property_readonly("region_normals_rest", [](const Stylizer& s) { return rows(s.solver().rest_normals()); })
-      .def_property_readonly("region_normals_current", [](const Stylizer& s) { return rows(s.solver().current_normals()); })
-      .def_property_readonly("region_centroids_rest", [](const Stylizer& s) { return rows(s.solver().rest_centroids()); })
-      .def_property_readonly("region_centroids_current", [](const Stylizer& s) { return rows(s.solver().current_centroids()); })
-      .def_property_readonly("smoothing_field", [](const Stylizer& s) {
-        return py::array_t<float>(py::ssize_t(s.smoothing_field().size()), s.smoothing_field().data());
-      })
-      .def_property_readonly("pyramid_iterations", [](const Stylizer& s) { return s.pyramid().iterations(); })
-      .def_property_readonly("measures", [](const Stylizer& s) {
-        std::vector<std::string> out;
-        for (const auto& m : s.measures()) out.push_back(m.label());
-        return out;
-      })
+      .def_property_readonly(
+          "abstraction",
+          [](const Stylizer& s) { return std::make_shared<Abstraction>(s.abstraction()); })
+      .def_property_readonly("anchors_input",
+                             [](const Stylizer& s) { return s.solver().input_anchors(); })
+      .def_property_readonly("anchors_rest",
+                             [](const Stylizer& s) { return s.solver().rest_anchors(); })
+      .def_property_readonly("anchors_current",
+                             [](const Stylizer& s) { return s.solver().current_anchors(); })
+      .def_property_readonly("region_normals_rest",
+                             [](const Stylizer& s) { return rows(s.solver().rest_normals()); })
+      .def_property_readonly("region_normals_current",
+                             [](const Stylizer& s) { return rows(s.solver().current_normals()); })
+      .def_property_readonly("region_centroids_rest",
+                             [](const Stylizer& s) { return rows(s.solver().rest_centroids()); })
+      .def_property_readonly("region_centroids_current",
+                             [](const Stylizer& s) { return rows(s.solver().current_centroids()); })
+      .def_property_readonly("smoothing_field",
+                             [](const Stylizer& s) {
+                               return py::array_t<float>(py::ssize_t(s.smoothing_field().size()),
+                                                         s.smoothing_field().data());
+                             })
+      .def_property_readonly("pyramid_iterations",
+                             [](const Stylizer& s) { return s.pyramid().iterations(); })
+      .def_property_readonly("measures",
+                             [](const Stylizer& s) {
+                               std::vector<std::string> out;
+                               for (const auto& m : s.measures()) out.push_back(m.label());
+                               return out;
+                             })
       .def("measure_changes", [](const Stylizer& s, VRef P) { return s.measure_changes(P); });
 }
 

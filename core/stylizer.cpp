@@ -1,5 +1,7 @@
 #include "stylizer.h"
 
+#include <malloc.h>
+
 #include <chrono>
 #include <cmath>
 
@@ -36,8 +38,8 @@ LandmarkBlend blend_at(const Landmark& l, const MatrixX3d& V, const MatrixX3i& F
 
 }  // namespace
 
-Stylizer::Stylizer(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
-                   const std::map<std::string, Landmark>& landmarks,
+Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+                   const std::vector<int>& labels, const std::map<std::string, Landmark>& landmarks,
                    const AbstractionOptions& abstraction_options,
                    const PyramidOptions& pyramid_options)
     : V_(V), F_(F), landmarks_(landmarks) {
@@ -73,8 +75,8 @@ Stylizer::Stylizer(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int
   setup_seconds["topology"] = since(t0);
 
   t0 = Clock::now();
-  abstraction_ = std::make_unique<Abstraction>(
-      build_abstraction(V_, F_, *topo_, labels, abstraction_options));
+  abstraction_ =
+      std::make_unique<Abstraction>(build_abstraction(V_, F_, *topo_, labels, abstraction_options));
   warnings_.insert(warnings_.end(), abstraction_->warnings.begin(), abstraction_->warnings.end());
   setup_seconds["abstraction"] = since(t0);
   const int K = abstraction_->graph.region_count;
@@ -110,6 +112,22 @@ Stylizer::Stylizer(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int
   transforms_.assign(size_t(K) + 1, Affine{});
   out_.resize(V_.rows(), 3);
   setup_seconds["solver"] = since(t0);
+  // The adjacency and the faces are only needed to set up (updates read the pyramid and the
+  // field); the measurements keep just the faces their landmarks sit on.
+  topo_.reset();
+  {
+    MatrixX3i landmark_faces(Eigen::Index(landmarks_.size()), 3);
+    Eigen::Index k = 0;
+    measure_landmarks_ = landmarks_;
+    for (auto& [name, l] : measure_landmarks_)
+      if (l.face >= 0) {
+        landmark_faces.row(k) = F_.row(l.face);
+        l.face = int(k++);
+      }
+    F_ = landmark_faces.topRows(k);
+  }
+  // Give the set-up's scratch memory back to the system, so what stays is what updates use.
+  malloc_trim(0);
 }
 
 void Stylizer::set_params(const StyleParams& p) {
@@ -168,8 +186,8 @@ void Stylizer::refresh_transforms() {
   const auto& n0 = solver_->rest_normals();
   const auto& c0 = solver_->rest_centroids();
   for (int r = 0; r < K; ++r) {
-    double mu = std::isnan(region_planarize_[size_t(r)]) ? params_.planarize
-                                                         : region_planarize_[size_t(r)];
+    double mu =
+        std::isnan(region_planarize_[size_t(r)]) ? params_.planarize : region_planarize_[size_t(r)];
     mu = std::clamp(mu, 0.0, 1.0);
     transforms_[size_t(r)] =
         region_transform(n0[size_t(r)], c0[size_t(r)], n1[size_t(r)], c1[size_t(r)], mu,
@@ -219,7 +237,8 @@ const MatrixX3f& Stylizer::update() {
     for (size_t b = 0; b < values.size(); ++b)
       values[b] = std::isnan(border_smoothing_[b]) ? params_.smoothing : border_smoothing_[b];
     if (!many_borders_dirty_ && dirty_border_ >= 0) {
-      const auto vertices = smoothing_->update_border(dirty_border_, values, field_, &last_domains_);
+      const auto vertices =
+          smoothing_->update_border(dirty_border_, values, field_, &last_domains_);
       pyramid_->interpolate(field_, vertices, blend_weights_);
     } else {
       smoothing_->set_all(values, field_);
@@ -248,12 +267,12 @@ const MatrixX3f& Stylizer::update() {
 std::vector<double> Stylizer::measure(const MatrixX3d& P) const {
   std::vector<double> out;
   for (const auto& m : measures_) {
-    const Vec3 a = landmark_position(P, F_, landmarks_.at(m.a));
+    const Vec3 a = landmark_position(P, F_, measure_landmarks_.at(m.a));
     if (m.kind == LanteriKind::Absolute) {
-      out.push_back((a - landmark_position(V_, F_, landmarks_.at(m.a))).norm());
+      out.push_back((a - landmark_position(V_, F_, measure_landmarks_.at(m.a))).norm());
       continue;
     }
-    const Vec3 b = landmark_position(P, F_, landmarks_.at(m.b));
+    const Vec3 b = landmark_position(P, F_, measure_landmarks_.at(m.b));
     out.push_back((a - b).norm());
   }
   return out;
@@ -265,20 +284,21 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
   int n = 0;
   for (const auto& m : measures_)
     if (m.kind != LanteriKind::Absolute) {
-      scale += (landmark_position(V_, F_, landmarks_.at(m.a)) -
-                landmark_position(V_, F_, landmarks_.at(m.b))).norm();
+      scale += (landmark_position(V_, F_, measure_landmarks_.at(m.a)) -
+                landmark_position(V_, F_, measure_landmarks_.at(m.b)))
+                   .norm();
       ++n;
     }
   scale = n ? scale / n : bounding_box_diagonal(V_);
   for (const auto& m : measures_) {
-    const Vec3 a0 = landmark_position(V_, F_, landmarks_.at(m.a));
-    const Vec3 a1 = landmark_position(P, F_, landmarks_.at(m.a));
+    const Vec3 a0 = landmark_position(V_, F_, measure_landmarks_.at(m.a));
+    const Vec3 a1 = landmark_position(P, F_, measure_landmarks_.at(m.a));
     if (m.kind == LanteriKind::Absolute) {
       out.push_back((a1 - a0).norm() / scale);
       continue;
     }
-    const Vec3 b0 = landmark_position(V_, F_, landmarks_.at(m.b));
-    const Vec3 b1 = landmark_position(P, F_, landmarks_.at(m.b));
+    const Vec3 b0 = landmark_position(V_, F_, measure_landmarks_.at(m.b));
+    const Vec3 b1 = landmark_position(P, F_, measure_landmarks_.at(m.b));
     if (m.kind == LanteriKind::RelativePosition)
       out.push_back(((a1 - b1) - (a0 - b0)).norm() / (a0 - b0).norm());
     else
@@ -291,7 +311,7 @@ size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
   return pyramid_->bytes() + smoothing_->bytes() + field_.size() * 4 +
          blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 + nV * 12 /*out*/ +
-         nV * 24 /*V copy*/ + size_t(F_.rows()) * 12 /*F copy*/;
+         nV * 24 /*V copy*/;
 }
 
 MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,

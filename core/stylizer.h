@@ -33,8 +33,8 @@ struct UpdateTimings {
 class Stylizer {
  public:
   // V  #V by 3, F  #F by 3, labels  #F region per face (-1 = outside).
-  Stylizer(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
-           const std::map<std::string, Landmark>& landmarks = {},
+  Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
+           const std::vector<int>& labels, const std::map<std::string, Landmark>& landmarks = {},
            const AbstractionOptions& abstraction_options = {},
            const PyramidOptions& pyramid_options = {});
 
@@ -66,7 +66,7 @@ class Stylizer {
   // displacement / (mean measured distance) for absolute positions.
   std::vector<double> measure_changes(const MatrixX3d& positions) const;
   const std::vector<Affine>& transforms() const { return transforms_; }  // K + 1 (outside last)
-  size_t bytes() const;  // memory held for updates
+  size_t bytes() const;                                                  // memory held for updates
   const std::vector<std::string>& warnings() const { return warnings_; }
   std::map<std::string, double> setup_seconds;
 
@@ -75,19 +75,20 @@ class Stylizer {
   void blend();
 
   MatrixX3d V_;
-  MatrixX3i F_;
+  MatrixX3i F_;  // all faces during set-up; afterwards only those landmarks sit on
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
   std::unique_ptr<SkinningPyramid> pyramid_;
   std::unique_ptr<SmoothingField> smoothing_;
   std::unique_ptr<CoarseSolver> solver_;
   std::map<std::string, Landmark> landmarks_;
+  std::map<std::string, Landmark> measure_landmarks_;  // faces renumbered into F_
   std::vector<LanteriMeasure> measures_;
   std::vector<std::string> warnings_;
 
   StyleParams params_;
-  std::vector<double> border_smoothing_;   // per smoothing border, NaN = global
-  std::vector<double> region_planarize_;   // per region, NaN = global
+  std::vector<double> border_smoothing_;  // per smoothing border, NaN = global
+  std::vector<double> region_planarize_;  // per region, NaN = global
   bool solve_dirty_ = true, weights_dirty_ = true, transforms_dirty_ = true;
   int dirty_border_ = -1;  // the one border whose smoothing changed, or -1 for all
   bool many_borders_dirty_ = false;

@@ -6,8 +6,8 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <list>
 #include <map>
 #include <set>
@@ -286,7 +286,8 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
       if (!bad) continue;
       ++folded;
       // Which segments cross (sharing no anchor) in the plane.
-      auto orient = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+      auto orient = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                       const Eigen::Vector2d& p) {
         const double d = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
         return (d > 0) - (d < 0);
       };

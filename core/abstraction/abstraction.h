@@ -19,17 +19,17 @@ struct AbstractionOptions {
 
 // A coarse border edge: two consecutive anchors along a border polyline.
 struct CoarseEdge {
-  int a = -1, b = -1;          // anchors, in the direction `region` traverses them
+  int a = -1, b = -1;           // anchors, in the direction `region` traverses them
   int region = -1, other = -1;  // sides, as in BorderPolyline
   int border = -1;              // index of the polyline in RegionGraph::borders
 };
 
 struct Abstraction {
   RegionGraph graph;
-  std::vector<int> anchor_vertex;    // #A mesh vertex of each anchor
-  MatrixX3d anchor_position;         // #A by 3 anchor positions (mesh units)
-  std::vector<char> anchor_fixed;    // #A 1 on the open boundary or next to outside faces
-  std::vector<CoarseEdge> edges;     // coarse border edges (E_edge, Eq. 2)
+  std::vector<int> anchor_vertex;  // #A mesh vertex of each anchor
+  MatrixX3d anchor_position;       // #A by 3 anchor positions (mesh units)
+  std::vector<char> anchor_fixed;  // #A 1 on the open boundary or next to outside faces
+  std::vector<CoarseEdge> edges;   // coarse border edges (E_edge, Eq. 2)
   std::vector<std::vector<int>> region_anchors;  // #K anchors each region touches
   // #K directed coarse edges around each region, oriented with the region (Eq. 2 sums these)
   std::vector<std::vector<std::array<int, 2>>> region_loop_edges;

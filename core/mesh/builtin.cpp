@@ -17,7 +17,7 @@ double bump(const Vec3& p, const Vec3& centre, const Vec3& radii) {
 BuiltinHead builtin_head(int subdivisions) {
   // Icosphere.
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Vec3> P = {{-1, t, 0}, {1, t, 0},   {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+  std::vector<Vec3> P = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
                          {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : P) p.normalize();
   std::vector<std::array<int, 3>> T = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
@@ -58,18 +58,19 @@ BuiltinHead builtin_head(int subdivisions) {
     auto push_out = [&](double amount, const Vec3& c, const Vec3& r) {
       p.y() -= amount * bump(p, c, r);
     };
-    push_out(2.6, {0, -8, 0.2}, {0.9, 3, 2.0});                // nose
-    push_out(0.9, {0, -8, -1.6}, {1.5, 3, 0.6});               // nose tip / wings
-    push_out(-1.6, {2.8, -7, 2.8}, {1.6, 3, 1.0});             // left eye socket
-    push_out(-1.6, {-2.8, -7, 2.8}, {1.6, 3, 1.0});            // right eye socket
-    push_out(0.8, {2.6, -7, 4.3}, {2.0, 3, 0.6});              // left brow
-    push_out(0.8, {-2.6, -7, 4.3}, {2.0, 3, 0.6});             // right brow
-    push_out(0.7, {4.2, -6, 0.3}, {1.5, 3, 1.2});              // left cheekbone
-    push_out(0.7, {-4.2, -6, 0.3}, {1.5, 3, 1.2});             // right cheekbone
-    push_out(0.6, {0, -7, -3.8}, {2.1, 3, 0.5});               // lips
-    push_out(-0.4, {0, -7, -5.2}, {1.8, 3, 0.4});              // under the lip
-    push_out(0.9, {0, -6.5, -7.2}, {2.0, 3, 1.2});             // chin
-    const double ear = bump(p, {7.2, 0.5, 1.0}, {1.0, 1.4, 2.2}) + bump(p, {-7.2, 0.5, 1.0}, {1.0, 1.4, 2.2});
+    push_out(2.6, {0, -8, 0.2}, {0.9, 3, 2.0});      // nose
+    push_out(0.9, {0, -8, -1.6}, {1.5, 3, 0.6});     // nose tip / wings
+    push_out(-1.6, {2.8, -7, 2.8}, {1.6, 3, 1.0});   // left eye socket
+    push_out(-1.6, {-2.8, -7, 2.8}, {1.6, 3, 1.0});  // right eye socket
+    push_out(0.8, {2.6, -7, 4.3}, {2.0, 3, 0.6});    // left brow
+    push_out(0.8, {-2.6, -7, 4.3}, {2.0, 3, 0.6});   // right brow
+    push_out(0.7, {4.2, -6, 0.3}, {1.5, 3, 1.2});    // left cheekbone
+    push_out(0.7, {-4.2, -6, 0.3}, {1.5, 3, 1.2});   // right cheekbone
+    push_out(0.6, {0, -7, -3.8}, {2.1, 3, 0.5});     // lips
+    push_out(-0.4, {0, -7, -5.2}, {1.8, 3, 0.4});    // under the lip
+    push_out(0.9, {0, -6.5, -7.2}, {2.0, 3, 1.2});   // chin
+    const double ear =
+        bump(p, {7.2, 0.5, 1.0}, {1.0, 1.4, 2.2}) + bump(p, {-7.2, 0.5, 1.0}, {1.0, 1.4, 2.2});
     p.x() += (p.x() > 0 ? 1.0 : -1.0) * 1.2 * ear;
     H[i] = p;
   }
@@ -90,25 +91,34 @@ BuiltinHead builtin_head(int subdivisions) {
     if (remap[i] >= 0) out.V.row(remap[i]) = H[i];
   out.F.resize(Eigen::Index(keep_face.size()), 3);
   for (size_t f = 0; f < keep_face.size(); ++f)
-    for (int k = 0; k < 3; ++k) out.F(Eigen::Index(f), k) = remap[size_t(T[size_t(keep_face[f])][size_t(k)])];
+    for (int k = 0; k < 3; ++k)
+      out.F(Eigen::Index(f), k) = remap[size_t(T[size_t(keep_face[f])][size_t(k)])];
   // Landmarks: the vertex nearest each feature point.
-  const std::map<std::string, Vec3> targets = {
-      {"inner_eye_corner_l", {1.4, -9, 2.8}},  {"inner_eye_corner_r", {-1.4, -9, 2.8}},
-      {"outer_eye_corner_l", {4.2, -9, 2.8}},  {"outer_eye_corner_r", {-4.2, -9, 2.8}},
-      {"brow_mid_l", {2.6, -9, 4.4}},          {"brow_mid_r", {-2.6, -9, 4.4}},
-      {"nose_bridge", {0, -9, 2.6}},           {"nose_tip", {0, -12, -0.8}},
-      {"nose_wing_l", {1.3, -10, -1.6}},       {"nose_wing_r", {-1.3, -10, -1.6}},
-      {"mouth_corner_l", {2.0, -9, -3.9}},     {"mouth_corner_r", {-2.0, -9, -3.9}},
-      {"chin_tip", {0, -9, -7.4}},             {"ear_base_l", {8, 0.5, -0.5}},
-      {"ear_base_r", {-8, 0.5, -0.5}}};
+  const std::map<std::string, Vec3> targets = {{"inner_eye_corner_l", {1.4, -9, 2.8}},
+                                               {"inner_eye_corner_r", {-1.4, -9, 2.8}},
+                                               {"outer_eye_corner_l", {4.2, -9, 2.8}},
+                                               {"outer_eye_corner_r", {-4.2, -9, 2.8}},
+                                               {"brow_mid_l", {2.6, -9, 4.4}},
+                                               {"brow_mid_r", {-2.6, -9, 4.4}},
+                                               {"nose_bridge", {0, -9, 2.6}},
+                                               {"nose_tip", {0, -12, -0.8}},
+                                               {"nose_wing_l", {1.3, -10, -1.6}},
+                                               {"nose_wing_r", {-1.3, -10, -1.6}},
+                                               {"mouth_corner_l", {2.0, -9, -3.9}},
+                                               {"mouth_corner_r", {-2.0, -9, -3.9}},
+                                               {"chin_tip", {0, -9, -7.4}},
+                                               {"ear_base_l", {8, 0.5, -0.5}},
+                                               {"ear_base_r", {-8, 0.5, -0.5}}};
   for (const auto& [name, target] : targets) {
     int best = 0;
     double best_d = 1e300;
     // Nearest vertex in x and z among those facing the target's side (front or ear).
     for (int v = 0; v < n; ++v) {
       const Vec3 p = out.V.row(v);
-      const double d = target.y() < -5 ? std::pow(p.x() - target.x(), 2) + std::pow(p.z() - target.z(), 2) + (p.y() > -3 ? 1e6 : 0)
-                                       : (p - target).squaredNorm();
+      const double d = target.y() < -5
+                           ? std::pow(p.x() - target.x(), 2) + std::pow(p.z() - target.z(), 2) +
+                                 (p.y() > -3 ? 1e6 : 0)
+                           : (p - target).squaredNorm();
       if (d < best_d) best_d = d, best = v;
     }
     out.landmarks[name] = best;

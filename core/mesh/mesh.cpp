@@ -77,7 +77,8 @@ TriangleMesh load_mesh(const std::string& path) {
     std::ifstream in(path);
     std::string line;
     size_t vertex_lines = 0;
-    while (std::getline(in, line)) vertex_lines += line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t');
+    while (std::getline(in, line))
+      vertex_lines += line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t');
     if (vertex_lines != mesh.n_vertices())
       throw InputError("'" + path + "': " + std::to_string(vertex_lines - mesh.n_vertices()) +
                        " vertex lines could not be read (NaN, inf or malformed numbers): fix or "
@@ -343,7 +344,8 @@ std::vector<std::string> MeshReport::warnings() const {
     if (n > 0) w.push_back(std::to_string(n) + " " + what);
   };
   add(degenerate_faces, "degenerate faces (zero area); they get no normal and no weight");
-  add(nonmanifold_edges, "non-manifold edges (three or more faces); stylized regions must not touch them");
+  add(nonmanifold_edges,
+      "non-manifold edges (three or more faces); stylized regions must not touch them");
   add(nonmanifold_vertices, "non-manifold vertices (faces meeting at a single point)");
   add(inconsistent_edges, "edges where face orientation flips; recalculate normals outside first");
   if (components > 1) w.push_back(std::to_string(components) + " separate parts (loose pieces)");

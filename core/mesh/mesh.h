@@ -39,7 +39,8 @@ struct TriangleMesh {
 TriangleMesh load_mesh(const std::string& path);
 
 // Writes V, F (and optionally a per-face int property `region`) as binary PLY, or as OBJ
-// (by extension). Faces are written exactly as given, even where a halfedge kernel would refuse them.
+// (by extension). Faces are written exactly as given, even where a halfedge kernel would refuse
+// them.
 void save_mesh(const std::string& path, const MatrixX3d& V, const MatrixX3i& F,
                const std::vector<int>* face_region = nullptr);
 
@@ -50,10 +51,10 @@ void check_arrays(const MatrixX3d& V, const MatrixX3i& F);
 // Edge and incidence structure of an indexed triangle mesh (CSR arrays, built in O(F log F)).
 struct SurfaceTopology {
   int nV = 0, nF = 0;
-  std::vector<std::array<int, 2>> edges;   // #E vertex pairs, first < second
-  std::vector<std::array<int, 3>> face_edges;  // #F edge of (F(f,k), F(f,k+1))
-  std::vector<int> edge_face_offsets, edge_faces;      // CSR: faces around each edge
-  std::vector<int> vertex_face_offsets, vertex_faces;  // CSR: faces around each vertex
+  std::vector<std::array<int, 2>> edges;                    // #E vertex pairs, first < second
+  std::vector<std::array<int, 3>> face_edges;               // #F edge of (F(f,k), F(f,k+1))
+  std::vector<int> edge_face_offsets, edge_faces;           // CSR: faces around each edge
+  std::vector<int> vertex_face_offsets, vertex_faces;       // CSR: faces around each vertex
   std::vector<int> vertex_vertex_offsets, vertex_vertices;  // CSR: one-ring neighbours
 
   explicit SurfaceTopology(const MatrixX3i& F, int nV);
@@ -65,13 +66,13 @@ struct SurfaceTopology {
 // What is wrong with a mesh that can still be loaded; counts, so messages can say how much.
 struct MeshReport {
   int vertices = 0, faces = 0;
-  int degenerate_faces = 0;        // zero area or a repeated index
-  int nonmanifold_edges = 0;       // edges with three or more faces
-  int nonmanifold_vertices = 0;    // vertices whose faces form two or more fans
-  int inconsistent_edges = 0;      // interior edges traversed the same way by both faces
-  int components = 0;              // connected face components
-  int loose_vertices = 0;          // vertices no face uses
-  int boundary_edges = 0;          // open-boundary edges
+  int degenerate_faces = 0;      // zero area or a repeated index
+  int nonmanifold_edges = 0;     // edges with three or more faces
+  int nonmanifold_vertices = 0;  // vertices whose faces form two or more fans
+  int inconsistent_edges = 0;    // interior edges traversed the same way by both faces
+  int components = 0;            // connected face components
+  int loose_vertices = 0;        // vertices no face uses
+  int boundary_edges = 0;        // open-boundary edges
   std::vector<int> nonmanifold_vertex_ids;
   std::vector<int> degenerate_face_ids;
 
@@ -83,9 +84,9 @@ MeshReport analyze_mesh(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTop
 
 // Per-face geometry, degenerate faces get a zero normal and zero area (never NaN).
 struct FaceGeometry {
-  MatrixX3d normal;        // #F unit normals (zero for degenerate faces)
-  Eigen::VectorXd area;    // #F areas
-  MatrixX3d centroid;      // #F centroids
+  MatrixX3d normal;      // #F unit normals (zero for degenerate faces)
+  Eigen::VectorXd area;  // #F areas
+  MatrixX3d centroid;    // #F centroids
 };
 FaceGeometry face_geometry(const MatrixX3d& V, const MatrixX3i& F);
 

@@ -15,8 +15,8 @@ constexpr int kOpenBoundary = -2;  // no face: the mesh's open boundary or a non
 
 // A maximal run of border edges between the same two sides.
 struct BorderPolyline {
-  int region = -1;  // a region id; the polyline runs with this region's face orientation
-  int other = -1;   // another region (> region), kOutside or kOpenBoundary
+  int region = -1;            // a region id; the polyline runs with this region's face orientation
+  int other = -1;             // another region (> region), kOutside or kOpenBoundary
   std::vector<int> vertices;  // mesh vertex indices in order; closed loops repeat the first
   bool closed = false;
   double length = 0.0;
@@ -29,13 +29,13 @@ struct RegionAdjacency {
 };
 
 struct RegionGraph {
-  int region_count = 0;              // K: labels 0..K-1 (after any split)
-  std::vector<int> labels;           // #F region per face, -1 = outside
-  std::vector<int> region_faces;     // #K face count per region (0 = empty label)
-  std::vector<double> region_area;   // #K surface area per region
-  std::vector<BorderPolyline> borders;       // region/region, region/outside, region/boundary
-  std::vector<RegionAdjacency> adjacency;    // region pairs (i < j) only
-  std::vector<int> corners;          // vertices where >= 3 sides meet (boundary counts as a side)
+  int region_count = 0;                    // K: labels 0..K-1 (after any split)
+  std::vector<int> labels;                 // #F region per face, -1 = outside
+  std::vector<int> region_faces;           // #K face count per region (0 = empty label)
+  std::vector<double> region_area;         // #K surface area per region
+  std::vector<BorderPolyline> borders;     // region/region, region/outside, region/boundary
+  std::vector<RegionAdjacency> adjacency;  // region pairs (i < j) only
+  std::vector<int> corners;  // vertices where >= 3 sides meet (boundary counts as a side)
   std::vector<std::string> warnings;
 };
 

@@ -15,9 +15,9 @@ struct VsaOptions {
 };
 
 struct VsaResult {
-  std::vector<int> labels;   // #F region per face, 0..K-1, each region one connected patch
-  MatrixX3d proxy_normals;   // #K unit normals of the L2,1 proxies
-  double distortion = 0.0;   // sum of area-weighted |n_t - N|^2, relative to total area
+  std::vector<int> labels;  // #F region per face, 0..K-1, each region one connected patch
+  MatrixX3d proxy_normals;  // #K unit normals of the L2,1 proxies
+  double distortion = 0.0;  // sum of area-weighted |n_t - N|^2, relative to total area
   int iterations = 0;
 };
 

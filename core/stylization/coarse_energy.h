@@ -47,7 +47,8 @@ void region_centroid_area(const RegionShape& s, T const* const* x, double eps2, 
     const T* r = x[t[2]];
     const T u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
     const T v[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
-    const T w[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    const T w[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+                    u[0] * v[1] - u[1] * v[0]};
     const T a = T(0.5) * sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + T(eps2));
     for (int k = 0; k < 3; ++k) c[k] += a * (p[k] + q[k] + r[k]) / T(3);
     *area += a;
@@ -62,8 +63,8 @@ void region_centroid_area(const RegionShape& s, T const* const* x, double eps2, 
   for (int k = 0; k < 3; ++k) c[k] /= *area;
 }
 
-// E_style, first term: lambda_d w_ij s_ij n_i . n_j  ==  lambda_d w_ij s_ij (1/2 |n_i + n_j|^2 - 1).
-// Dropping the constant, 1/2 |r|^2 with r = sqrt(lambda_d w_ij s_ij) (n_i + n_j).
+// E_style, first term: lambda_d w_ij s_ij n_i . n_j  ==  lambda_d w_ij s_ij (1/2 |n_i + n_j|^2 -
+// 1). Dropping the constant, 1/2 |r|^2 with r = sqrt(lambda_d w_ij s_ij) (n_i + n_j).
 struct DihedralExaggerationResidual {
   RegionShape region_i, region_j;
   const double* weight;  // lambda_d * w_ij * s_ij
@@ -122,7 +123,8 @@ struct EdgeLengthResidual {
   bool operator()(const T* a, const T* b, T* r) const {
     using std::sqrt;
     const T d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-    const T len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + T(1e-24 * rest_length * rest_length));
+    const T len =
+        sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + T(1e-24 * rest_length * rest_length));
     r[0] = T(std::sqrt(2.0 * std::max(0.0, *weight))) * (T(1) - len / T(rest_length));
     return true;
   }

@@ -82,8 +82,8 @@ namespace lanteri {
 
 // Lanteri constraints (Eq. 11a-c) with the chain rule split at the region planes: T(p) p depends
 // on the anchors only through each blended region's (n_r, c_r), so the region geometry is
-// differentiated analytically and only the small map (n_r, c_r) -> w_r (R(n0_r, n_r)(p - c0_r) + c_r)
-// goes through autodiff.
+// differentiated analytically and only the small map (n_r, c_r) -> w_r (R(n0_r, n_r)(p - c0_r) +
+// c_r) goes through autodiff.
 class LanteriCost final : public RegionCost {
  public:
   // b is unused for LanteriKind::Absolute.

@@ -1,9 +1,9 @@
 #include "stylization/coarse_solve.h"
 
-#include "stylization/coarse_jacobians.h"
-
 #include <chrono>
 #include <numeric>
+
+#include "stylization/coarse_jacobians.h"
 
 namespace lanteri {
 CoarseSolver::CoarseSolver(const Abstraction& abstraction,
@@ -223,10 +223,9 @@ SolveReport CoarseSolver::run(bool rest) {
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  options.linear_solver_type =
-      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
-          ? ceres::SPARSE_NORMAL_CHOLESKY
-          : ceres::DENSE_NORMAL_CHOLESKY;
+  options.linear_solver_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
+                                   ? ceres::SPARSE_NORMAL_CHOLESKY
+                                   : ceres::DENSE_NORMAL_CHOLESKY;
   // Eigen's sparse Cholesky is the fastest here for the ~200-parameter problems of a head.
   options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   options.max_num_iterations = 100;

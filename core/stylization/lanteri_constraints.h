@@ -47,8 +47,8 @@ std::vector<LanteriMeasure> lanteri_measures(const std::map<std::string, Landmar
 // How the solve sees one landmark: its rest position and the regions blended at it.
 struct LandmarkBlend {
   Vec3 point = Vec3::Zero();
-  std::vector<int> regions;      // region ids
-  std::vector<double> weights;   // skinning weights (sum to 1 over regions and outside)
+  std::vector<int> regions;     // region ids
+  std::vector<double> weights;  // skinning weights (sum to 1 over regions and outside)
 };
 
 // T(p) p for a landmark inside a residual: sum_r w_r (R(n0_r, n_r) (p - c0_r) + c_r), where
@@ -77,8 +77,8 @@ struct LandmarkTransform {
       const T d[3] = {T(blend.point[0] - c0[0]), T(blend.point[1] - c0[1]),
                       T(blend.point[2] - c0[2])};
       for (int k = 0; k < 3; ++k)
-        out[k] += T(blend.weights[i]) * (R[3 * k] * d[0] + R[3 * k + 1] * d[1] +
-                                         R[3 * k + 2] * d[2] + c[k]);
+        out[k] += T(blend.weights[i]) *
+                  (R[3 * k] * d[0] + R[3 * k + 1] * d[1] + R[3 * k + 2] * d[2] + c[k]);
     }
   }
 };

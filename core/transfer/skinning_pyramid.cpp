@@ -9,8 +9,8 @@
 namespace lanteri {
 
 SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
-                                 const SurfaceTopology& topo, const std::vector<int>& labels,
-                                 int K, const PyramidOptions& options)
+                                 const SurfaceTopology& topo, const std::vector<int>& labels, int K,
+                                 const PyramidOptions& options)
     : K_(K) {
   const int nV = int(V.rows());
   const int L = std::max(1, options.levels);
@@ -66,7 +66,8 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       const auto& verts = domain_vertices[size_t(d)];
       if (verts.empty()) continue;
       auto share = [&](int v) {
-        const int b = topo.vertex_face_offsets[size_t(v)], e = topo.vertex_face_offsets[size_t(v) + 1];
+        const int b = topo.vertex_face_offsets[size_t(v)],
+                  e = topo.vertex_face_offsets[size_t(v) + 1];
         int mine = 0;
         for (int i = b; i < e; ++i) {
           const int l = labels[size_t(topo.vertex_faces[size_t(i)])];
@@ -135,7 +136,8 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
         // Record: the band, plus domain vertices the band never reached (weight 1).
         auto& out = entries[size_t(l)][size_t(d)];
         for (int i = 0; i < n_local; ++i)
-          if (cur[size_t(i)] >= options.drop_below) out.push_back({order[size_t(i)], cur[size_t(i)]});
+          if (cur[size_t(i)] >= options.drop_below)
+            out.push_back({order[size_t(i)], cur[size_t(i)]});
         for (int v : verts)
           if (local_of[size_t(v)] < 0) out.push_back({v, 1.0f});
       }
@@ -246,7 +248,8 @@ void SkinningPyramid::interpolate(const std::vector<float>& s, const std::vector
                                   BlendWeights& out) const {
   const int n = int(vertices.size());
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < n; ++i) interpolate_vertex(vertices[size_t(i)], s[size_t(vertices[size_t(i)])], out);
+  for (int i = 0; i < n; ++i)
+    interpolate_vertex(vertices[size_t(i)], s[size_t(vertices[size_t(i)])], out);
 }
 
 }  // namespace lanteri

@@ -15,9 +15,7 @@ struct SparseWeights {
   std::vector<uint32_t> offsets;  // #V + 1
   std::vector<uint16_t> region;
   std::vector<float> weight;
-  size_t bytes() const {
-    return offsets.size() * 4 + region.size() * 2 + weight.size() * 4;
-  }
+  size_t bytes() const { return offsets.size() * 4 + region.size() * 2 + weight.size() * 4; }
 };
 
 // Interpolated weights at the current smoothing field: a fixed number of slots per vertex, so
@@ -33,8 +31,8 @@ struct PyramidOptions {
   // Smoothing radius of level 1 as a fraction of sqrt(surface area); it doubles every two levels
   // (iterations double every level), so the look does not depend on the mesh resolution.
   double first_radius = 0.004;
-  int max_iterations = 4096;   // cap on the last level's total Jacobi iterations
-  float drop_below = 1e-3f;    // weights below this are dropped (and the rest renormalized)
+  int max_iterations = 4096;  // cap on the last level's total Jacobi iterations
+  float drop_below = 1e-3f;   // weights below this are dropped (and the rest renormalized)
 };
 
 class SkinningPyramid {

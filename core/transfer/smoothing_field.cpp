@@ -33,7 +33,8 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const Sur
   for (int v = 0; v < nV; ++v)
     if (!vertex_borders[size_t(v)].empty()) {
       dirichlet_id[size_t(v)] = int(dirichlet_vertex_.size());
-      for (int b : vertex_borders[size_t(v)]) border_dirichlet_[size_t(b)].push_back(int(dirichlet_vertex_.size()));
+      for (int b : vertex_borders[size_t(v)])
+        border_dirichlet_[size_t(b)].push_back(int(dirichlet_vertex_.size()));
       dirichlet_vertex_.push_back(v);
       dirichlet_borders_.push_back(vertex_borders[size_t(v)]);
     }
@@ -52,7 +53,8 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const Sur
     const auto& faces = domain_faces[size_t(d)];
     if (faces.empty()) continue;
     for (size_t b = 0; b < borders_.size(); ++b)
-      if (border_domains_[b][0] == d || border_domains_[b][1] == d) dom.border_ids.push_back(int(b));
+      if (border_domains_[b][0] == d || border_domains_[b][1] == d)
+        dom.border_ids.push_back(int(b));
     // Interior = domain vertices not on one of this domain's borders.
     std::vector<int> boundary_local;  // dirichlet vertices of this domain
     std::vector<int> verts;
@@ -108,7 +110,8 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const Sur
         if (!(cross > 1e-300)) continue;
         const double w = std::clamp(0.5 * a.dot(b) / cross, -1e3, 1e3);  // 1/2 cot at o
         const int li = local[size_t(i)], lj = local[size_t(j)];
-        for (auto [p, q, lp, lq] : {std::array<int, 4>{i, j, li, lj}, std::array<int, 4>{j, i, lj, li}}) {
+        for (auto [p, q, lp, lq] :
+             {std::array<int, 4>{i, j, li, lj}, std::array<int, 4>{j, i, lj, li}}) {
           (void)p;
           if (lp < 0) continue;
           diagonal[size_t(lp)] += w;
@@ -174,7 +177,8 @@ std::vector<int> SmoothingField::update_border(int b, const std::vector<double>&
   for (int i : border_dirichlet_[size_t(b)]) {
     double sum = 0;
     for (int c : dirichlet_borders_[size_t(i)]) sum += values[size_t(c)];
-    field[size_t(dirichlet_vertex_[size_t(i)])] = float(sum / double(dirichlet_borders_[size_t(i)].size()));
+    field[size_t(dirichlet_vertex_[size_t(i)])] =
+        float(sum / double(dirichlet_borders_[size_t(i)].size()));
     changed.push_back(dirichlet_vertex_[size_t(i)]);
   }
   int touched = 0;

@@ -29,20 +29,20 @@ class SmoothingField {
   void set_all(const std::vector<double>& values, std::vector<float>& field) const;
   // Recomputes the field after border b changed; returns the vertices whose value was rewritten
   // and the number of regions (domains) re-evaluated.
-  std::vector<int> update_border(int b, const std::vector<double>& values, std::vector<float>& field,
-                                 int* domains_touched) const;
+  std::vector<int> update_border(int b, const std::vector<double>& values,
+                                 std::vector<float>& field, int* domains_touched) const;
   size_t bytes() const;
 
  private:
   void evaluate_domain(int d, const std::vector<double>& values, std::vector<float>& field) const;
   struct Domain {
-    std::vector<int> interior;            // vertices solved for
-    std::vector<int> border_ids;          // this domain's borders (columns of phi)
-    Eigen::MatrixXf phi;                  // #interior by #border_ids harmonic basis
+    std::vector<int> interior;    // vertices solved for
+    std::vector<int> border_ids;  // this domain's borders (columns of phi)
+    Eigen::MatrixXf phi;          // #interior by #border_ids harmonic basis
   };
   int K_ = 0;
   std::vector<SmoothingBorder> borders_;
-  std::vector<Domain> domains_;                  // K regions, then outside
+  std::vector<Domain> domains_;                   // K regions, then outside
   std::vector<std::vector<int>> border_domains_;  // domains each border bounds
   // Dirichlet vertices: value = mean of their borders' values.
   std::vector<int> dirichlet_vertex_;
