@@ -113,26 +113,40 @@ Args parse(int argc, char** argv) {
       if (i + 1 >= argc) throw UsageError(arg + " needs a value");
       return argv[++i];
     };
-    if (arg == "-h" || arg == "--help") a.help = true;
-    else if (arg == "-o" || arg == "--output") a.output = value();
-    else if (arg == "--method") a.method = value();
-    else if (arg == "--regions") a.regions = int(parse_number(arg, value()));
-    else if (arg == "--seed") a.seed = unsigned(parse_number(arg, value()));
-    else if (arg == "--labels-out" && a.command == "segment") a.labels_out = value();
-    else if (arg == "--labels" && a.command == "stylize") a.labels_in = value();
-    else if (arg == "--landmarks" && a.command == "stylize") a.landmarks = value();
-    else if (arg == "--params" && a.command == "stylize") a.params_in = value();
-    else if (arg == "--save-params" && a.command == "stylize") a.params_out = value();
-    else if (arg == "--no-lanteri" && a.command == "stylize") a.no_lanteri = true;
+    if (arg == "-h" || arg == "--help")
+      a.help = true;
+    else if (arg == "-o" || arg == "--output")
+      a.output = value();
+    else if (arg == "--method")
+      a.method = value();
+    else if (arg == "--regions")
+      a.regions = int(parse_number(arg, value()));
+    else if (arg == "--seed")
+      a.seed = unsigned(parse_number(arg, value()));
+    else if (arg == "--labels-out" && a.command == "segment")
+      a.labels_out = value();
+    else if (arg == "--labels" && a.command == "stylize")
+      a.labels_in = value();
+    else if (arg == "--landmarks" && a.command == "stylize")
+      a.landmarks = value();
+    else if (arg == "--params" && a.command == "stylize")
+      a.params_in = value();
+    else if (arg == "--save-params" && a.command == "stylize")
+      a.params_out = value();
+    else if (arg == "--no-lanteri" && a.command == "stylize")
+      a.no_lanteri = true;
     else if ((arg == "--exaggeration" || arg == "--planarize" || arg == "--smoothing") &&
              a.command == "stylize")
       a.numbers[arg.substr(2)] = parse_number(arg, value());
-    else if (arg == "--json") a.json = true;
+    else if (arg == "--json")
+      a.json = true;
     else if (!arg.empty() && arg[0] == '-')
       throw UsageError("unknown option " + arg + " for " + a.command + "; try `lanteri " +
                        a.command + " --help`");
-    else if (a.input.empty()) a.input = arg;
-    else throw UsageError("unexpected argument '" + arg + "'");
+    else if (a.input.empty())
+      a.input = arg;
+    else
+      throw UsageError("unexpected argument '" + arg + "'");
   }
   if (a.help) return a;
   if (a.input.empty()) throw UsageError("no INPUT mesh given");
@@ -189,13 +203,15 @@ std::vector<int> read_labels(const std::string& path, int faces) {
     labels.push_back(x.get<int>());
   }
   if (int(labels.size()) != faces)
-    throw InputError("'" + path + "' has " + std::to_string(labels.size()) + " labels but the mesh has " +
-                     std::to_string(faces) + " (triangulated) faces");
+    throw InputError("'" + path + "' has " + std::to_string(labels.size()) +
+                     " labels but the mesh has " + std::to_string(faces) + " (triangulated) faces");
   return labels;
 }
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 int run_segment(const Args& a) {
   json seconds;
@@ -225,7 +241,8 @@ int run_segment(const Args& a) {
     j["regions"] = abs.graph.region_count;
     json anchors = json::array(), tris = json::array(), adjacency = json::array();
     for (Eigen::Index i = 0; i < abs.anchor_position.rows(); ++i)
-      anchors.push_back({abs.anchor_position(i, 0), abs.anchor_position(i, 1), abs.anchor_position(i, 2)});
+      anchors.push_back(
+          {abs.anchor_position(i, 0), abs.anchor_position(i, 1), abs.anchor_position(i, 2)});
     for (const auto& tr : abs.triangles) tris.push_back({tr[0], tr[1], tr[2]});
     for (const auto& p : abs.graph.adjacency) adjacency.push_back({p.i, p.j, p.length});
     j["anchors"] = anchors;
@@ -262,7 +279,8 @@ int run_segment(const Args& a) {
 void apply_params(const json& j, StyleParams& p) {
   auto num = [&](const char* key, double& target) {
     if (j.contains(key)) {
-      if (!j[key].is_number()) throw InputError(std::string("params: \"") + key + "\" must be a number");
+      if (!j[key].is_number())
+        throw InputError(std::string("params: \"") + key + "\" must be a number");
       target = j[key].get<double>();
     }
   };
@@ -316,11 +334,13 @@ int run_stylize(const Args& a) {
   seconds["segment"] = since(t);
   // Landmarks: a file, or the builtin head's own.
   std::map<std::string, Landmark> landmarks;
-  for (const auto& [name, v] : in.builtin_landmarks) landmarks[name] = Landmark{name, v, -1, Vec3::Zero()};
+  for (const auto& [name, v] : in.builtin_landmarks)
+    landmarks[name] = Landmark{name, v, -1, Vec3::Zero()};
   if (!a.landmarks.empty()) {
     landmarks.clear();
     const json j = read_json(a.landmarks);
-    if (!j.is_object()) throw InputError("'" + a.landmarks + "' must map landmark names to [x, y, z]");
+    if (!j.is_object())
+      throw InputError("'" + a.landmarks + "' must map landmark names to [x, y, z]");
     for (const auto& [name, value] : j.items()) {
       const auto& known = landmark_names();
       if (std::find(known.begin(), known.end(), name) == known.end())
@@ -339,7 +359,8 @@ int run_stylize(const Args& a) {
   if (a.no_lanteri) params.coarse.lanteri = false;
   if (params.coarse.exaggeration < 0 || params.coarse.exaggeration >= 3)
     throw UsageError("--exaggeration must be in [0, 3)");
-  if (params.planarize < 0 || params.planarize > 1) throw UsageError("--planarize must be in [0, 1]");
+  if (params.planarize < 0 || params.planarize > 1)
+    throw UsageError("--planarize must be in [0, 1]");
 
   t = Clock::now();
   Stylizer stylizer(m.V, m.F, labels, landmarks);
@@ -382,8 +403,10 @@ int run_stylize(const Args& a) {
     j["faces"] = m.F.rows();
     j["regions"] = stylizer.abstraction().graph.region_count;
     j["anchors"] = stylizer.abstraction().anchor_vertex.size();
-    j["solver"] = {{"iterations", solve.iterations}, {"converged", solve.converged},
-                   {"terms", solve.terms}, {"total", solve.total}};
+    j["solver"] = {{"iterations", solve.iterations},
+                   {"converged", solve.converged},
+                   {"terms", solve.terms},
+                   {"total", solve.total}};
     j["lanteri_changes"] = measures;
     j["seconds"] = seconds;
     j["warnings"] = stylizer.warnings();
@@ -391,16 +414,20 @@ int run_stylize(const Args& a) {
   } else {
     for (const auto& w : stylizer.warnings()) std::cerr << "warning: " << w << '\n';
     std::printf("%lld vertices, %d regions, %zu anchors\n", (long long)m.V.rows(),
-                stylizer.abstraction().graph.region_count, stylizer.abstraction().anchor_vertex.size());
+                stylizer.abstraction().graph.region_count,
+                stylizer.abstraction().anchor_vertex.size());
     std::printf("solve: %d iterations (%s), energy %.6g\n", solve.iterations,
                 solve.converged ? "converged" : "not converged", solve.total);
-    for (const auto& [name, value] : solve.terms) std::printf("  %-10s %.6g\n", name.c_str(), value);
+    for (const auto& [name, value] : solve.terms)
+      std::printf("  %-10s %.6g\n", name.c_str(), value);
     for (const auto& [name, value] : measures.items())
       std::printf("  lanteri %-40s changed %.3f %%\n", name.c_str(), 100 * value.get<double>());
-    std::printf("seconds: segment %.3f, setup %.3f, update %.4f (solve %.4f, weights %.4f, blend %.4f), total %.3f\n",
-                seconds["segment"].get<double>(), seconds["setup"].get<double>(),
-                seconds["update"].get<double>(), timings.solve, timings.weights, timings.blend,
-                seconds["total"].get<double>());
+    std::printf(
+        "seconds: segment %.3f, setup %.3f, update %.4f (solve %.4f, weights %.4f, blend %.4f), "
+        "total %.3f\n",
+        seconds["segment"].get<double>(), seconds["setup"].get<double>(),
+        seconds["update"].get<double>(), timings.solve, timings.weights, timings.blend,
+        seconds["total"].get<double>());
     std::printf("wrote %s\n", a.output.c_str());
   }
   return 0;
@@ -412,7 +439,7 @@ int main(int argc, char** argv) {
   try {
     const Args a = parse(argc, argv);
     if (a.help) {
-      std::cout << (a.command == "segment" ? kSegmentHelp
+      std::cout << (a.command == "segment"   ? kSegmentHelp
                     : a.command == "stylize" ? kStylizeHelp
                                              : kMainHelp);
       return 0;
