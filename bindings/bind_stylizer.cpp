@@ -46,17 +46,17 @@ void bind_stylizer(py::module_& m) {
   py::class_<Stylizer>(m, "Stylizer")
       .def(py::init([](VRef V, FRef F, const std::vector<int>& labels,
                        const std::map<std::string, Landmark>& landmarks, double chord_tolerance,
-                       double first_radius, int levels) {
+                       double default_width, int levels) {
              AbstractionOptions a;
              a.chord_tolerance = chord_tolerance;
              PyramidOptions p;
-             p.first_radius = first_radius;
+             p.default_width = default_width;
              p.levels = levels;
              py::gil_scoped_release release;
              return std::make_unique<Stylizer>(V, F, labels, landmarks, a, p);
            }),
            py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
-           py::arg("chord_tolerance") = 0.2, py::arg("first_radius") = 0.004, py::arg("levels") = 7)
+           py::arg("chord_tolerance") = 0.2, py::arg("default_width") = 0.03, py::arg("levels") = 9)
       .def("set_params",
            [](Stylizer& s, const py::kwargs& kw) {
              StyleParams p = s.params();
@@ -177,6 +177,10 @@ void bind_stylizer(py::module_& m) {
                                return py::array_t<float>(py::ssize_t(s.smoothing_field().size()),
                                                          s.smoothing_field().data());
                              })
+      .def_property_readonly("smoothing_levels",
+                             [](const Stylizer& s) { return s.pyramid().level_widths(); })
+      .def_property_readonly("max_smoothing",
+                             [](const Stylizer& s) { return s.pyramid().max_smoothing(); })
       .def_property_readonly("pyramid_iterations",
                              [](const Stylizer& s) { return s.pyramid().iterations(); })
       .def_property_readonly("measures",

@@ -67,7 +67,8 @@ options:
   --seed S                 VSA seed (default 0)
   --exaggeration X         lambda_d, dihedral exaggeration, 0 <= X < 3 (default 1.0)
   --planarize MU           mu, flattening of each region toward its plane, 0..1 (default 0)
-  --smoothing S            smoothing of the region blend, 0..6 (default 1.0)
+  --smoothing S            width of the blend across borders: 0 sharp, 1 default, 2 twice as
+                           wide (up to about 2.4 on 30k vertices, 1.3 on 375k)
   --landmarks FILE.json    {"nose_tip": [x, y, z], ...} in mesh coordinates
   --no-lanteri             turn the Lanteri constraints off
   --params FILE.json       a saved look: every global, per-border and per-region control

@@ -23,7 +23,7 @@ using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 struct StyleParams {
   CoarseWeights coarse;    // lambda_d (exaggeration), lambda_f, regularization, Lanteri
   double planarize = 0.0;  // mu in [0, 1]: 1 flattens each region onto its plane
-  double smoothing = 1.0;  // s: pyramid level in [0, levels - 1]
+  double smoothing = 1.0;  // s: blend width across borders, 1 = default (~2% of the head size)
 };
 
 struct UpdateTimings {

@@ -124,12 +124,12 @@ class Stylizer:
     """
 
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,
-                 chord_tolerance: float = 0.2, first_radius: float = 0.004, levels: int = 7):
+                 chord_tolerance: float = 0.2, default_width: float = 0.03, levels: int = 9):
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)
         self._impl = _core.Stylizer(V, F, labels, _landmarks(V, F, landmarks),
-                                    float(chord_tolerance), float(first_radius), int(levels))
+                                    float(chord_tolerance), float(default_width), int(levels))
 
     def set_params(self, **params) -> None:
         """Global controls: exaggeration (lambda_d), planarity (lambda_f), planarize (mu),

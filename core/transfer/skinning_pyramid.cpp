@@ -14,17 +14,26 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
     : K_(K) {
   const int nV = int(V.rows());
   const int L = std::max(1, options.levels);
-  // Iterations per level from the wanted radius: n Jacobi sweeps spread a weight over about
-  // sqrt(n) rings, so n_1 = (radius / mean edge)^2, doubling per level.
+  // n Jacobi sweeps spread a weight over about sqrt(n) rings, so a blend of width w needs
+  // (w / mean edge)^2 sweeps. Levels double the sweeps from 1 up to the cap; each level's width is
+  // then sqrt(n_l / n_default) in units of the default width.
   const FaceGeometry geom = face_geometry(V, F);
   double edge_sum = 0;
   for (const auto& e : topo.edges) edge_sum += (V.row(e[0]) - V.row(e[1])).norm();
   const double mean_edge = topo.edges.empty() ? 1.0 : edge_sum / double(topo.edges.size());
-  const double radius = options.first_radius * std::sqrt(geom.area.sum());
-  const int n1 = std::max(1, int(std::lround(std::pow(radius / std::max(mean_edge, 1e-300), 2))));
-  iterations_.assign(size_t(L), 0);
-  for (int l = 1; l < L; ++l)
-    iterations_[size_t(l)] = std::min(options.max_iterations, n1 << (l - 1));
+  const double width = options.default_width * std::sqrt(geom.area.sum());
+  const double n_default = std::max(1.0, std::pow(width / std::max(mean_edge, 1e-300), 2));
+  // The first level sits a quarter of the default width in (or at one sweep).
+  const int n1 = std::max(1, int(std::lround(n_default / 16)));
+  iterations_.assign(1, 0);
+  level_width_.assign(1, 0.0f);
+  for (int l = 1; l < L; ++l) {
+    const int n = std::min(options.max_iterations, n1 << (l - 1));
+    if (n <= iterations_.back()) break;  // capped: no wider level
+    iterations_.push_back(n);
+    level_width_.push_back(float(std::sqrt(double(n) / n_default)));
+  }
+  const int levels_used = int(iterations_.size());
 
   // Which domains (regions, and K = outside) each vertex's faces belong to, and how much.
   const int D = K + 1;
@@ -48,7 +57,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
     float weight;
   };
   std::vector<std::vector<std::vector<Entry>>> entries(
-      static_cast<size_t>(L), std::vector<std::vector<Entry>>(static_cast<size_t>(D)));
+      static_cast<size_t>(levels_used), std::vector<std::vector<Entry>>(static_cast<size_t>(D)));
   const auto& nbr_off = topo.vertex_vertex_offsets;
   const auto& nbr = topo.vertex_vertices;
   const int total_iterations = iterations_.back();
@@ -119,7 +128,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       // Level 0 entries.
       for (int v : verts) entries[0][size_t(d)].push_back({v, share(v)});
       int done = 0;
-      for (int l = 1; l < L; ++l) {
+      for (int l = 1; l < levels_used; ++l) {
         for (; done < iterations_[size_t(l)]; ++done) {
           const int k = done + 1;
           const int depth = std::min({k, reach(k), int(depth_start.size()) - 2});
@@ -145,8 +154,8 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
     }
   }
   // Assemble each level's CSR and renormalize what the drop removed.
-  levels_.resize(size_t(L));
-  for (int l = 0; l < L; ++l) {
+  levels_.resize(size_t(levels_used));
+  for (int l = 0; l < levels_used; ++l) {
     SparseWeights& w = levels_[size_t(l)];
     w.offsets.assign(size_t(nV) + 1, 0);
     for (int d = 0; d < D; ++d)
@@ -190,10 +199,14 @@ size_t SkinningPyramid::bytes() const {
 
 void SkinningPyramid::interpolate_vertex(int v, float s, BlendWeights& out) const {
   const int L = levels();
-  s = std::clamp(s, 0.0f, float(L - 1));
-  const int l0 = std::min(int(s), L - 1);
+  s = std::clamp(s, 0.0f, level_width_.back());
+  int l0 =
+      int(std::upper_bound(level_width_.begin(), level_width_.end(), s) - level_width_.begin()) - 1;
+  l0 = std::clamp(l0, 0, L - 1);
   const int l1 = std::min(l0 + 1, L - 1);
-  const float t = s - float(l0);
+  const float t = l1 == l0 ? 0.0f
+                           : (s - level_width_[size_t(l0)]) /
+                                 (level_width_[size_t(l1)] - level_width_[size_t(l0)]);
   constexpr int S = BlendWeights::kSlots;
   // Merge the two levels' lists (each a handful of regions).
   uint16_t reg[32];

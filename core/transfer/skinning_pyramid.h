@@ -27,12 +27,15 @@ struct BlendWeights {
 };
 
 struct PyramidOptions {
-  int levels = 7;  // level 0 plus 6 smoothed levels
-  // Smoothing radius of level 1 as a fraction of sqrt(surface area); it doubles every two levels
-  // (iterations double every level), so the look does not depend on the mesh resolution.
-  double first_radius = 0.004;
-  int max_iterations = 4096;  // cap on the last level's total Jacobi iterations
-  float drop_below = 1e-3f;   // weights below this are dropped (and the rest renormalized)
+  int levels = 9;  // level 0 (unsmoothed) plus 8 levels, Jacobi iterations doubling per level
+  // Blend width of smoothing s = 1 as a fraction of sqrt(surface area): about 23 sweeps on a
+  // 30k-vertex head. A level's width grows as sqrt(iterations), so s reads the same on any
+  // resolution: s = 2 is twice as wide as s = 1.
+  double default_width = 0.03;
+  // Cap on the last level's total sweeps, for set-up time: at 375k vertices it limits the widest
+  // blend to about s = 1.3 (a 30k mesh reaches about s = 2.4).
+  int max_iterations = 480;
+  float drop_below = 1e-3f;  // weights below this are dropped (and the rest renormalized)
 };
 
 class SkinningPyramid {
@@ -45,10 +48,14 @@ class SkinningPyramid {
   int region_count() const { return K_; }  // slot K is outside
   const SparseWeights& level(int l) const { return levels_[size_t(l)]; }
   const std::vector<int>& iterations() const { return iterations_; }  // total per level
+  // Blend width of each level in units of the default width (level 0 = 0).
+  const std::vector<float>& level_widths() const { return level_width_; }
+  float max_smoothing() const { return level_width_.back(); }
   size_t bytes() const;
 
-  // Fills `out` for vertices [begin, end) (or the listed ones) at smoothing s (#V levels, any real
-  // in [0, levels-1]): the two nearest levels interpolated, top kSlots kept, renormalized.
+  // Fills `out` for all (or the listed) vertices at smoothing s (#V blend widths, 1 = default,
+  // clamped to [0, max_smoothing()]): the two nearest levels interpolated, top kSlots kept,
+  // renormalized.
   void interpolate(const std::vector<float>& s, BlendWeights& out) const;
   void interpolate(const std::vector<float>& s, const std::vector<int>& vertices,
                    BlendWeights& out) const;
@@ -58,6 +65,7 @@ class SkinningPyramid {
   int K_ = 0;
   std::vector<SparseWeights> levels_;
   std::vector<int> iterations_;
+  std::vector<float> level_width_;
 };
 
 }  // namespace lanteri

@@ -370,10 +370,10 @@ def test_non_manifold_mesh_is_reported_not_crashed():
 
 def test_state_survives_save_and_reload(segmented, tmp_path):
     settings = segmented.lanteri
-    settings.exaggeration, settings.planarize, settings.smoothing = 1.7, 0.3, 2.5
+    settings.exaggeration, settings.planarize, settings.smoothing = 1.7, 0.3, 1.5
     settings.lanteri, settings.lanteri_weight = False, 4.0
     settings.borders[2].exaggeration = 2.25
-    settings.borders[2].use_smoothing, settings.borders[2].smoothing = True, 3.5
+    settings.borders[2].use_smoothing, settings.borders[2].smoothing = True, 2.25
     settings.regions[1].use_planarize, settings.regions[1].planarize = True, 0.8
     settings.active_border_index = 2
     labels = labels_of(segmented)
@@ -387,10 +387,10 @@ def test_state_survives_save_and_reload(segmented, tmp_path):
 
     obj = bpy.data.objects["LanteriHead"]
     s = obj.lanteri
-    assert (s.exaggeration, s.planarize, s.smoothing) == pytest.approx((1.7, 0.3, 2.5))
+    assert (s.exaggeration, s.planarize, s.smoothing) == pytest.approx((1.7, 0.3, 1.5))
     assert s.lanteri is False and s.lanteri_weight == pytest.approx(4.0)
     assert s.borders[2].exaggeration == pytest.approx(2.25)
-    assert s.borders[2].use_smoothing and s.borders[2].smoothing == pytest.approx(3.5)
+    assert s.borders[2].use_smoothing and s.borders[2].smoothing == pytest.approx(2.25)
     assert s.regions[1].use_planarize and s.regions[1].planarize == pytest.approx(0.8)
     assert s.active_border_index == 2 and s.region_count == 16
     np.testing.assert_array_equal(labels_of(obj), labels)

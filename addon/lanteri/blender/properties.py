@@ -22,9 +22,10 @@ from . import compat
 LABEL_ATTRIBUTE = "lanteri_region"
 
 # Parameter ranges of the core (api.Stylizer.set_params): exaggeration lambda_d in [0, 3),
-# planarize mu in [0, 1], smoothing s in [0, 7] (levels of the skinning pyramid).
+# planarize mu in [0, 1], smoothing s in [0, 2.5] (blend width across borders, 1 = default; a
+# 375k-vertex scan tops out near 1.3).
 EXAGGERATION_MAX = 2.99
-SMOOTHING_MAX = 7.0
+SMOOTHING_MAX = 2.5
 
 
 def _redraw(self, context):
@@ -58,7 +59,7 @@ class LanteriBorderSettings(bpy.types.PropertyGroup):
         ),
         "smoothing": FloatProperty(
             name="Smoothing",
-            description="Smoothing scale s at this border (levels of the skinning-weight pyramid)",
+            description="Blend width at this border (0 sharp, 1 default, 2 twice as wide)",
             default=1.0,
             min=0.0,
             max=SMOOTHING_MAX,
@@ -123,7 +124,7 @@ class LanteriObjectSettings(bpy.types.PropertyGroup):
         ),
         "smoothing": FloatProperty(
             name="Smoothing",
-            description="Smoothing s of the transfer across borders (levels of the weight pyramid)",
+            description="Blend width across borders (0 sharp, 1 default, 2 twice as wide)",
             default=1.0,
             min=0.0,
             max=SMOOTHING_MAX,

@@ -190,7 +190,7 @@ TEST(SkinningPyramid, InterpolateAtALevelIsThatLevelsTopSlots) {
     for (int l = 0; l < p.levels(); ++l) {
       SCOPED_TRACE("level " + std::to_string(l));
       BlendWeights b;
-      p.interpolate(std::vector<float>(size_t(nV), float(l)), b);
+      p.interpolate(std::vector<float>(size_t(nV), p.level_widths()[size_t(l)]), b);
       ASSERT_EQ(b.weight.size(), size_t(nV) * BlendWeights::kSlots);
       for (int v = 0; v < nV; ++v) {
         bool tie = false;
@@ -215,7 +215,8 @@ TEST(SkinningPyramid, InterpolateBetweenLevelsAndOnASubset) {
     const int nV = int(c.mesh.V.rows());
     // A field that varies over the mesh, including values off the range (clamped).
     std::vector<float> s(static_cast<size_t>(nV));
-    for (int v = 0; v < nV; ++v) s[size_t(v)] = -0.5f + float(v % 17) * (float(p.levels()) / 16.0f);
+    for (int v = 0; v < nV; ++v)
+      s[size_t(v)] = -0.5f + float(v % 17) * (p.max_smoothing() + 1.0f) / 16.0f;
     BlendWeights full;
     p.interpolate(s, full);
     for (int v = 0; v < nV; ++v) {
