@@ -411,7 +411,12 @@ def test_look_round_trip(segmented, tmp_path):
     path = str(tmp_path / "look.json")
     assert bpy.ops.lanteri.save_look(filepath=path) == {"FINISHED"}
     look = json.load(open(path))
-    assert look["global"]["exaggeration"] == pytest.approx(2.2)
+    assert look["exaggeration"] == pytest.approx(2.2)
+    # The CLI's --params format: borders by their region pair, regions by index.
+    border = settings.borders[1]
+    assert look["borders"] == [{"regions": [border.region, border.other], "exaggeration": 0.5}]
+    assert look["regions"] == [{"region": 3, "planarize": pytest.approx(0.6)}]
+    assert look["vertex"] == pytest.approx(60.0) and look["lanteri_weight"] == pytest.approx(10.0)
     settings.exaggeration = 1.0
     settings.borders[1].exaggeration = 1.0
     settings.regions[3].use_planarize = False

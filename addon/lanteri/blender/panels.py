@@ -119,6 +119,7 @@ class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
         sub = column.row(align=True)
         sub.active = settings.lanteri
         sub.prop(settings, "lanteri_weight")
+        layout.prop(settings, "vertex", slider=True)
         layout.prop(settings, "show_overlay")
         live = session.live_session()
         row = layout.row()

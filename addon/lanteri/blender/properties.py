@@ -135,8 +135,14 @@ class LanteriObjectSettings(bpy.types.PropertyGroup):
             default=True,
         ),
         "lanteri_weight": FloatProperty(
-            name="Lanteri Weight", description="Weight of the Lanteri constraints", default=1.0,
-            min=0.0, soft_max=10.0, max=100.0,
+            name="Lanteri Weight", description="Weight of the Lanteri constraints (x lambda_v)",
+            default=10.0, min=0.0, soft_max=30.0, max=100.0,
+        ),
+        "vertex": FloatProperty(
+            name="Stiffness",
+            description="How firmly the planes keep their place (lambda_v, paper default 60): "
+            "lower it for stronger exaggeration",
+            default=60.0, min=1.0, soft_min=5.0, soft_max=120.0, max=1000.0,
         ),
 
         # Local controls, filled by Segment (one entry per border / region)

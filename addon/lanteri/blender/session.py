@@ -357,7 +357,7 @@ class LiveSession:
         """Everything the core needs from the panel, as comparable values."""
         state = {
             "params": (settings.exaggeration, settings.planarize, settings.smoothing,
-                       settings.lanteri, settings.lanteri_weight),
+                       settings.lanteri, settings.lanteri_weight, settings.vertex),
         }
         for border in settings.borders:
             state[("border", border.region, border.other)] = (
@@ -378,10 +378,10 @@ class LiveSession:
         for key in changed:
             value = state[key]
             if key == "params":
-                exaggeration, planarize, smoothing, lanteri, weight = value
+                exaggeration, planarize, smoothing, lanteri, weight, vertex = value
                 self.stylizer.set_params(exaggeration=exaggeration, planarize=planarize,
                                          smoothing=smoothing, lanteri=lanteri,
-                                         lanteri_weight=weight)
+                                         lanteri_weight=weight, vertex=vertex)
             elif key[0] == "border":
                 exaggeration, smoothing = value
                 self.stylizer.set_border(key[1], key[2], exaggeration=exaggeration,
@@ -486,46 +486,42 @@ def find_border_entry(obj, i, j):
     return find_border(obj.lanteri, i, j)
 
 
+GLOBAL_LOOK_KEYS = ("exaggeration", "planarize", "smoothing", "lanteri_weight", "vertex")
+
+
 def params_to_dict(settings):
-    """All global + per-border + per-region controls as JSON-ready data (a "look")."""
-    return {
-        "format": "lanteri-look",
-        "version": 1,
-        "global": {
-            "exaggeration": settings.exaggeration,
-            "planarize": settings.planarize,
-            "smoothing": settings.smoothing,
-            "lanteri": settings.lanteri,
-            "lanteri_weight": settings.lanteri_weight,
-        },
-        "borders": [
-            {"i": b.region, "j": b.other, "exaggeration": b.exaggeration,
-             "smoothing": b.smoothing if b.use_smoothing else None}
-            for b in settings.borders
-            if b.exaggeration != 1.0 or b.use_smoothing
-        ],
-        "regions": [
-            {"r": r.region, "planarize": r.planarize}
-            for r in settings.regions
-            if r.use_planarize
-        ],
-    }
+    """All global + per-border + per-region controls as JSON-ready data (a "look"), in the same
+    format as ``lanteri stylize --save-params`` / ``--params``, so looks move between the two."""
+    look = {name: getattr(settings, name) for name in GLOBAL_LOOK_KEYS}
+    look["lanteri"] = settings.lanteri
+    look["borders"] = [
+        {"regions": [b.region, b.other], "exaggeration": b.exaggeration,
+         **({"smoothing": b.smoothing} if b.use_smoothing else {})}
+        for b in settings.borders
+        if b.exaggeration != 1.0 or b.use_smoothing
+    ]
+    look["regions"] = [
+        {"region": r.region, "planarize": r.planarize} for r in settings.regions if r.use_planarize
+    ]
+    return look
 
 
 def apply_look(settings, look):
     """Sets the controls from a look (see ``params_to_dict``); returns the entries it skipped."""
-    if not isinstance(look, dict) or look.get("format") != "lanteri-look":
-        raise LanteriError("this file is not a Lanteri look (format 'lanteri-look')")
+    if not isinstance(look, dict) or not any(k in look for k in GLOBAL_LOOK_KEYS + ("borders",)):
+        raise LanteriError("this file is not a Lanteri look (as written by Save Look or "
+                           "`lanteri stylize --save-params`)")
     skipped = 0
-    for name, value in look.get("global", {}).items():
-        if name in ("exaggeration", "planarize", "smoothing", "lanteri_weight"):
-            setattr(settings, name, float(value))
-        elif name == "lanteri":
-            settings.lanteri = bool(value)
+    for name in GLOBAL_LOOK_KEYS:
+        if name in look:
+            setattr(settings, name, float(look[name]))
+    if "lanteri" in look:
+        settings.lanteri = bool(look["lanteri"])
     for border in settings.borders:
         border.exaggeration, border.use_smoothing = 1.0, False
     for entry in look.get("borders", []):
-        border = find_border(settings, int(entry["i"]), int(entry["j"]))
+        i, j = (int(x) for x in entry["regions"])
+        border = find_border(settings, i, j)
         if border is None:
             skipped += 1
             continue
@@ -537,8 +533,8 @@ def apply_look(settings, look):
     for region in settings.regions:
         region.use_planarize = False
     for entry in look.get("regions", []):
-        r = int(entry["r"])
-        if not 0 <= r < len(settings.regions):
+        r = int(entry["region"])
+        if not 0 <= r < len(settings.regions) or entry.get("planarize") is None:
             skipped += 1
             continue
         settings.regions[r].use_planarize = True
