@@ -68,43 +68,14 @@ void bind_stylizer(py::module_& m) {
                }
                const double x = item.second.cast<double>();
                if (!std::isfinite(x)) throw InputError(key + " must be a finite number");
-               if (key == "exaggeration")
-                 p.coarse.exaggeration = x;
-               else if (key == "planarity")
-                 p.coarse.planarity = x;
-               else if (key == "area")
-                 p.coarse.area = x;
-               else if (key == "edge")
-                 p.coarse.edge = x;
-               else if (key == "vertex")
-                 p.coarse.vertex = x;
-               else if (key == "normal")
-                 p.coarse.normal = x;
-               else if (key == "lanteri_weight")
-                 p.coarse.lanteri_weight = x;
-               else if (key == "planarize")
-                 p.planarize = x;
-               else if (key == "smoothing")
-                 p.smoothing = x;
-               else
-                 throw InputError("unknown parameter '" + key + "'");
+               if (!set_style_param(p, key, x)) throw InputError("unknown parameter '" + key + "'");
              }
              s.set_params(p);
            })
       .def_property_readonly("params",
                              [](const Stylizer& s) {
-                               const StyleParams& p = s.params();
-                               py::dict d;
-                               d["exaggeration"] = p.coarse.exaggeration;
-                               d["planarity"] = p.coarse.planarity;
-                               d["area"] = p.coarse.area;
-                               d["edge"] = p.coarse.edge;
-                               d["vertex"] = p.coarse.vertex;
-                               d["normal"] = p.coarse.normal;
-                               d["lanteri"] = p.coarse.lanteri;
-                               d["lanteri_weight"] = p.coarse.lanteri_weight;
-                               d["planarize"] = p.planarize;
-                               d["smoothing"] = p.smoothing;
+                               py::dict d = py::cast(style_param_values(s.params()));
+                               d["lanteri"] = s.params().coarse.lanteri;
                                return d;
                              })
       .def(
@@ -156,8 +127,9 @@ void bind_stylizer(py::module_& m) {
       .def_property_readonly("memory_bytes", &Stylizer::bytes)
       .def_property_readonly("warnings", &Stylizer::warnings)
       .def_property_readonly(
-          "abstraction",
-          [](const Stylizer& s) { return std::make_shared<Abstraction>(s.abstraction()); })
+          "abstraction", [](const Stylizer& s) { return &s.abstraction(); },
+          // A view into the Stylizer (kept alive by it), not a copy: overlays read it every draw.
+          py::return_value_policy::reference_internal)
       .def_property_readonly("anchors_input",
                              [](const Stylizer& s) { return s.solver().input_anchors(); })
       .def_property_readonly("anchors_rest",

@@ -278,37 +278,18 @@ int run_segment(const Args& a) {
 
 // Applies a parameters file to the stylizer (globals, then per-border and per-region values).
 void apply_params(const json& j, StyleParams& p) {
-  auto num = [&](const char* key, double& target) {
-    if (j.contains(key)) {
-      if (!j[key].is_number())
-        throw InputError(std::string("params: \"") + key + "\" must be a number");
-      target = j[key].get<double>();
-    }
-  };
-  num("exaggeration", p.coarse.exaggeration);
-  num("planarity", p.coarse.planarity);
-  num("area", p.coarse.area);
-  num("edge", p.coarse.edge);
-  num("vertex", p.coarse.vertex);
-  num("normal", p.coarse.normal);
-  num("lanteri_weight", p.coarse.lanteri_weight);
-  num("planarize", p.planarize);
-  num("smoothing", p.smoothing);
+  for (const auto& [key, value] : style_param_values(p)) {
+    (void)value;
+    if (!j.contains(key)) continue;
+    if (!j[key].is_number()) throw InputError("params: \"" + key + "\" must be a number");
+    set_style_param(p, key, j[key].get<double>());
+  }
   if (j.contains("lanteri")) p.coarse.lanteri = j["lanteri"].get<bool>();
 }
 
 json params_json(const StyleParams& p, const json& borders, const json& regions) {
-  json j;
-  j["exaggeration"] = p.coarse.exaggeration;
-  j["planarity"] = p.coarse.planarity;
-  j["area"] = p.coarse.area;
-  j["edge"] = p.coarse.edge;
-  j["vertex"] = p.coarse.vertex;
-  j["normal"] = p.coarse.normal;
+  json j = style_param_values(p);
   j["lanteri"] = p.coarse.lanteri;
-  j["lanteri_weight"] = p.coarse.lanteri_weight;
-  j["planarize"] = p.planarize;
-  j["smoothing"] = p.smoothing;
   j["borders"] = borders;
   j["regions"] = regions;
   return j;

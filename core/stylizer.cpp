@@ -314,6 +314,38 @@ size_t Stylizer::bytes() const {
          nV * 24 /*V copy*/;
 }
 
+namespace {
+// One table for both directions, so a new control is named once.
+template <typename Params>
+std::vector<std::pair<const char*, decltype(&std::declval<Params&>().planarize)>> style_fields(
+    Params& p) {
+  return {{"exaggeration", &p.coarse.exaggeration},
+          {"planarity", &p.coarse.planarity},
+          {"area", &p.coarse.area},
+          {"edge", &p.coarse.edge},
+          {"vertex", &p.coarse.vertex},
+          {"normal", &p.coarse.normal},
+          {"lanteri_weight", &p.coarse.lanteri_weight},
+          {"planarize", &p.planarize},
+          {"smoothing", &p.smoothing}};
+}
+}  // namespace
+
+bool set_style_param(StyleParams& p, const std::string& name, double value) {
+  for (auto& [key, field] : style_fields(p))
+    if (name == key) {
+      *field = value;
+      return true;
+    }
+  return false;
+}
+
+std::map<std::string, double> style_param_values(const StyleParams& p) {
+  std::map<std::string, double> out;
+  for (const auto& [key, field] : style_fields(p)) out[key] = *field;
+  return out;
+}
+
 MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
                   const StyleParams& params, const std::map<std::string, Landmark>& landmarks) {
   Stylizer s(V, F, labels, landmarks);

@@ -26,6 +26,12 @@ struct StyleParams {
   double smoothing = 1.0;  // s: blend width across borders, 1 = default (~2% of the head size)
 };
 
+// The global controls by name, as looks (parameter files) and the Python API spell them:
+// exaggeration, planarity, area, edge, vertex, normal, lanteri_weight, planarize, smoothing.
+// Returns false for an unknown name.
+bool set_style_param(StyleParams& p, const std::string& name, double value);
+std::map<std::string, double> style_param_values(const StyleParams& p);
+
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
 };

@@ -44,22 +44,38 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   apply_weights(false);
 }
 
-RegionShape CoarseSolver::shape_for(int region, std::map<int, int>& local,
-                                    std::vector<double*>& blocks) {
-  auto index = [&](int anchor) {
+namespace {
+
+// A region as a residual sees it, with anchors numbered by `index` (which also collects the
+// residual's parameter blocks).
+template <typename Index>
+RegionShape region_shape(const Abstraction& abs, int region, Index&& index) {
+  RegionShape s;
+  for (int a : abs.region_anchors[size_t(region)]) s.anchors.push_back(index(a));
+  for (const auto& e : abs.region_loop_edges[size_t(region)])
+    s.loop.push_back({index(e[0]), index(e[1])});
+  for (size_t t = 0; t < abs.triangles.size(); ++t)
+    if (abs.triangle_region[t] == region)
+      s.triangles.push_back(
+          {index(abs.triangles[t][0]), index(abs.triangles[t][1]), index(abs.triangles[t][2])});
+  return s;
+}
+
+// Numbers anchors in order of first use, appending each one's coordinates to `blocks`.
+template <typename Pointer, typename X>
+auto block_indexer(std::map<int, int>& local, std::vector<Pointer>& blocks, X& x) {
+  return [&local, &blocks, &x](int anchor) {
     auto [it, inserted] = local.emplace(anchor, int(blocks.size()));
-    if (inserted) blocks.push_back(&x_[size_t(3 * anchor)]);
+    if (inserted) blocks.push_back(&x[size_t(3 * anchor)]);
     return it->second;
   };
-  RegionShape s;
-  for (int a : abs_.region_anchors[size_t(region)]) s.anchors.push_back(index(a));
-  for (const auto& e : abs_.region_loop_edges[size_t(region)])
-    s.loop.push_back({index(e[0]), index(e[1])});
-  for (size_t t = 0; t < abs_.triangles.size(); ++t)
-    if (abs_.triangle_region[t] == region)
-      s.triangles.push_back(
-          {index(abs_.triangles[t][0]), index(abs_.triangles[t][1]), index(abs_.triangles[t][2])});
-  return s;
+}
+
+}  // namespace
+
+RegionShape CoarseSolver::shape_for(int region, std::map<int, int>& local,
+                                    std::vector<double*>& blocks) {
+  return region_shape(abs_, region, block_indexer(local, blocks, x_));
 }
 
 void CoarseSolver::plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const {
@@ -70,19 +86,7 @@ void CoarseSolver::plane_of(int region, const std::vector<double>& x, Vec3& n, V
   }
   std::map<int, int> local;
   std::vector<const double*> blocks;
-  auto index = [&](int anchor) {
-    auto [it, inserted] = local.emplace(anchor, int(blocks.size()));
-    if (inserted) blocks.push_back(&x[size_t(3 * anchor)]);
-    return it->second;
-  };
-  RegionShape s;
-  for (int a : abs_.region_anchors[size_t(region)]) s.anchors.push_back(index(a));
-  for (const auto& e : abs_.region_loop_edges[size_t(region)])
-    s.loop.push_back({index(e[0]), index(e[1])});
-  for (size_t t = 0; t < abs_.triangles.size(); ++t)
-    if (abs_.triangle_region[t] == region)
-      s.triangles.push_back(
-          {index(abs_.triangles[t][0]), index(abs_.triangles[t][1]), index(abs_.triangles[t][2])});
+  const RegionShape s = region_shape(abs_, region, block_indexer(local, blocks, x));
   double nn[3], cc[3], area;
   region_normal(s, blocks.data(), eps2_, nn);
   region_centroid_area(s, blocks.data(), eps2_, cc, &area);
