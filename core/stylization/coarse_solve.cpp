@@ -227,11 +227,21 @@ SolveReport CoarseSolver::run(bool rest) {
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  options.linear_solver_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
-                                   ? ceres::SPARSE_NORMAL_CHOLESKY
-                                   : ceres::DENSE_NORMAL_CHOLESKY;
-  // Eigen's sparse Cholesky is the fastest here for the ~200-parameter problems of a head.
-  options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  if (rest) {
+    // The rest solve starts from the scan's anchors and may take large steps: exact steps.
+    options.linear_solver_type =
+        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
+            ? ceres::SPARSE_NORMAL_CHOLESKY
+            : ceres::DENSE_NORMAL_CHOLESKY;
+    options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  } else {
+    // Warm-started slider updates: conjugate gradients on the normal equations. A factorization
+    // of the ~200 densely coupled parameters (Lanteri and dihedral rows span whole regions) cost
+    // ~1.8 ms per step, half the update budget; CGNR reaches the same minimum (within 3e-5 of
+    // the bounding box on a 30k head) in under half the time.
+    options.linear_solver_type = ceres::CGNR;
+    options.preconditioner_type = ceres::JACOBI;
+  }
   options.max_num_iterations = 100;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
