@@ -12,8 +12,11 @@ bust at ~40k vertices and a 4x subdivision of it stand in.
 from __future__ import annotations
 
 import argparse
+import ctypes
+import gc
 import json
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -42,20 +45,30 @@ def resident_bytes() -> int:
         return int(f.read().split()[1]) * 4096
 
 
-def meshes():
+def mesh_builders() -> dict:
+    """Name -> function building (V, F, landmarks), so one mesh can be built alone."""
     rng = np.random.default_rng(0)
     try:
         bunny = meshgen.model_mesh("stanford-bunny")
-        yield "bunny", bunny[0], bunny[1], None
-        yield "bunny-375k", *meshgen.retriangulate_to(*bunny, 375000, rng), None
-        yield "head-30k", *meshgen.head_scan(30000, seed=0)
-        yield "head-375k", *meshgen.head_scan(375000, seed=0)
+        meshgen.shared_path("data", "ict", "identity_modes.npy")  # fails now when absent
+        return {
+            "bunny": lambda: (*bunny, None),
+            "bunny-375k": lambda: (*meshgen.retriangulate_to(*bunny, 375000, rng), None),
+            "head-30k": lambda: meshgen.head_scan(30000, seed=0),
+            "head-375k": lambda: meshgen.head_scan(375000, seed=0),
+        }
     except meshgen.SharedDataMissing as error:
-        print(f"(../shared absent: {error}; using the built-in bust)")
-        V, F, lm = lanteri.builtin_head(6)
-        yield "builtin-head", V, F, lm
-        V4, F4 = meshgen.subdivide_midpoint(V, F)
-        yield "builtin-head-x4", V4, F4, lm
+        print(f"(../shared absent: {error}; using the built-in bust)", file=sys.stderr)
+        head = lanteri.builtin_head(6)
+        return {
+            "builtin-head": lambda: head,
+            "builtin-head-x4": lambda: (*meshgen.subdivide_midpoint(*head[:2]), head[2]),
+        }
+
+
+def meshes():
+    for name, build in mesh_builders().items():
+        yield (name, *build())
 
 
 def bench_mesh(name, V, F, landmarks, quick: bool) -> dict:
@@ -70,10 +83,6 @@ def bench_mesh(name, V, F, landmarks, quick: bool) -> dict:
     def setup():
         holder["s"] = lanteri.Stylizer(V, F, labels, landmarks)
 
-    before = resident_bytes()
-    setup()
-    r["rss_added_bytes_per_vertex"] = (resident_bytes() - before) / len(V)
-    holder.clear()
     r["setup_s"] = median_time(setup, 1 if quick else (2 if big else 3))
     s = holder["s"]
     r["setup_split_s"] = dict(s.setup_seconds)
@@ -115,16 +124,42 @@ def bench_mesh(name, V, F, landmarks, quick: bool) -> dict:
     return r
 
 
+def rss_in_child(name: str) -> float:
+    """Resident memory a Stylizer adds, per vertex, measured in a fresh process (in this one,
+    freed memory of the meshes before would be reused and hide it)."""
+    out = subprocess.run([sys.executable, __file__, "--rss-of", name], capture_output=True,
+                         text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def rss_of(name: str) -> float:
+    V, F, lm = mesh_builders()[name]()
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    gc.collect()
+    ctypes.CDLL("libc.so.6").malloc_trim(0)  # hand back what building the mesh freed
+    before = resident_bytes()
+    s = lanteri.Stylizer(V, F, labels, lm)
+    s.set_params(exaggeration=1.2)
+    s.update()
+    gc.collect()
+    return (resident_bytes() - before) / len(V)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--rss-of", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.rss_of:
+        print(rss_of(args.rss_of))
+        return 0
     results = []
     print(f"{'mesh':12s} {'#V':>7s} {'VSA':>7s} {'abstr':>7s} {'setup':>7s} {'update':>8s} "
           f"{'solve':>8s} {'blend':>8s} {'it':>3s} {'planar':>8s} {'smooth':>8s} {'border':>8s} {'B/V':>5s} {'RSS/V':>5s}")
     for name, V, F, lm in meshes():
         r = bench_mesh(name, V, F, lm, args.quick)
+        r["rss_added_bytes_per_vertex"] = rss_in_child(name)
         results.append(r)
         ms = lambda k: f"{1e3 * r[k]:7.2f}ms"  # noqa: E731
         print(f"{name:12s} {r['vertices']:7d} {r['vsa_s']:6.2f}s {r['abstraction_s']:6.3f}s "

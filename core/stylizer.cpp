@@ -14,7 +14,7 @@ double since(Clock::time_point t0) {
 }
 
 // Skinning weights at a landmark: its vertex's, or its face's vertices' blended barycentrically.
-LandmarkBlend blend_at(const Landmark& l, const MatrixX3d& V, const MatrixX3i& F,
+LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F,
                        const BlendWeights& w, int K) {
   LandmarkBlend b;
   b.point = landmark_position(V, F, l);
@@ -42,14 +42,14 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
                    const std::vector<int>& labels, const std::map<std::string, Landmark>& landmarks,
                    const AbstractionOptions& abstraction_options,
                    const PyramidOptions& pyramid_options)
-    : V_(V), F_(F), landmarks_(landmarks) {
+    : F_(F), landmarks_(landmarks) {
   auto t0 = Clock::now();
-  check_arrays(V_, F_);
+  check_arrays(V, F_);
   if (int(labels.size()) != int(F_.rows()))
     throw InputError("got " + std::to_string(labels.size()) + " region labels for " +
                      std::to_string(F_.rows()) + " faces: give one label per (triangulated) face");
-  topo_ = std::make_unique<SurfaceTopology>(F_, int(V_.rows()));
-  const MeshReport report = analyze_mesh(V_, F_, *topo_);
+  topo_ = std::make_unique<SurfaceTopology>(F_, int(V.rows()));
+  const MeshReport report = analyze_mesh(V, F_, *topo_);
   // The stylized area must be manifold: no non-manifold edge or vertex may touch a region.
   int bad_edges = 0, bad_vertices = 0;
   for (size_t e = 0; e < topo_->edges.size(); ++e)
@@ -76,23 +76,23 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
 
   t0 = Clock::now();
   abstraction_ =
-      std::make_unique<Abstraction>(build_abstraction(V_, F_, *topo_, labels, abstraction_options));
+      std::make_unique<Abstraction>(build_abstraction(V, F_, *topo_, labels, abstraction_options));
   warnings_.insert(warnings_.end(), abstraction_->warnings.begin(), abstraction_->warnings.end());
   setup_seconds["abstraction"] = since(t0);
   const int K = abstraction_->graph.region_count;
 
   t0 = Clock::now();
-  pyramid_ = std::make_unique<SkinningPyramid>(V_, F_, *topo_, abstraction_->graph.labels, K,
+  pyramid_ = std::make_unique<SkinningPyramid>(V, F_, *topo_, abstraction_->graph.labels, K,
                                                pyramid_options);
   setup_seconds["pyramid"] = since(t0);
   t0 = Clock::now();
-  smoothing_ = std::make_unique<SmoothingField>(V_, F_, *topo_, abstraction_->graph);
+  smoothing_ = std::make_unique<SmoothingField>(V, F_, *topo_, abstraction_->graph);
   setup_seconds["smoothing_field"] = since(t0);
 
   t0 = Clock::now();
   border_smoothing_.assign(smoothing_->borders().size(), std::nan(""));
   region_planarize_.assign(size_t(K), std::nan(""));
-  field_.assign(size_t(V_.rows()), float(params_.smoothing));
+  field_.assign(size_t(V.rows()), float(params_.smoothing));
   std::vector<double> values(smoothing_->borders().size(), params_.smoothing);
   smoothing_->set_all(values, field_);
   pyramid_->interpolate(field_, blend_weights_);
@@ -104,13 +104,13 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   for (const auto& m : measures_) {
     LanteriConstraint c;
     c.kind = m.kind;
-    c.a = blend_at(landmarks_.at(m.a), V_, F_, blend_weights_, K);
-    if (!m.b.empty()) c.b = blend_at(landmarks_.at(m.b), V_, F_, blend_weights_, K);
+    c.a = blend_at(landmarks_.at(m.a), V, F_, blend_weights_, K);
+    if (!m.b.empty()) c.b = blend_at(landmarks_.at(m.b), V, F_, blend_weights_, K);
     constraints.push_back(std::move(c));
   }
   solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints));
   transforms_.assign(size_t(K) + 1, Affine{});
-  out_.resize(V_.rows(), 3);
+  out_.resize(V.rows(), 3);
   setup_seconds["solver"] = since(t0);
   // The adjacency and the faces are only needed to set up (updates read the pyramid and the
   // field); the measurements keep just the faces their landmarks sit on.
@@ -119,6 +119,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
     MatrixX3i landmark_faces(Eigen::Index(landmarks_.size()), 3);
     Eigen::Index k = 0;
     measure_landmarks_ = landmarks_;
+    for (const auto& [name, l] : landmarks_) landmark_rest_[name] = landmark_position(V, F_, l);
     for (auto& [name, l] : measure_landmarks_)
       if (l.face >= 0) {
         landmark_faces.row(k) = F_.row(l.face);
@@ -126,6 +127,9 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
       }
     F_ = landmark_faces.topRows(k);
   }
+  // Positions in float: the output is float32, so double input adds nothing to it.
+  V_ = V.cast<float>();
+  diagonal_ = bounding_box_diagonal(V);
   // Give the set-up's scratch memory back to the system, so what stays is what updates use.
   malloc_trim(0);
 }
@@ -204,7 +208,7 @@ void Stylizer::blend() {
   const Affine* T = transforms_.data();
 #pragma omp parallel for schedule(static)
   for (int v = 0; v < nV; ++v) {
-    const Eigen::Vector3d x = V_.row(v);
+    const Eigen::Vector3d x = V_.row(v).cast<double>();
     Eigen::Vector3d y = Eigen::Vector3d::Zero();
     for (int s = 0; s < S; ++s) {
       const float w = wt[size_t(v) * S + size_t(s)];
@@ -269,7 +273,7 @@ std::vector<double> Stylizer::measure(const MatrixX3d& P) const {
   for (const auto& m : measures_) {
     const Vec3 a = landmark_position(P, F_, measure_landmarks_.at(m.a));
     if (m.kind == LanteriKind::Absolute) {
-      out.push_back((a - landmark_position(V_, F_, measure_landmarks_.at(m.a))).norm());
+      out.push_back((a - landmark_rest_.at(m.a)).norm());
       continue;
     }
     const Vec3 b = landmark_position(P, F_, measure_landmarks_.at(m.b));
@@ -284,20 +288,18 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
   int n = 0;
   for (const auto& m : measures_)
     if (m.kind != LanteriKind::Absolute) {
-      scale += (landmark_position(V_, F_, measure_landmarks_.at(m.a)) -
-                landmark_position(V_, F_, measure_landmarks_.at(m.b)))
-                   .norm();
+      scale += (landmark_rest_.at(m.a) - landmark_rest_.at(m.b)).norm();
       ++n;
     }
-  scale = n ? scale / n : bounding_box_diagonal(V_);
+  scale = n ? scale / n : diagonal_;
   for (const auto& m : measures_) {
-    const Vec3 a0 = landmark_position(V_, F_, measure_landmarks_.at(m.a));
+    const Vec3 a0 = landmark_rest_.at(m.a);
     const Vec3 a1 = landmark_position(P, F_, measure_landmarks_.at(m.a));
     if (m.kind == LanteriKind::Absolute) {
       out.push_back((a1 - a0).norm() / scale);
       continue;
     }
-    const Vec3 b0 = landmark_position(V_, F_, measure_landmarks_.at(m.b));
+    const Vec3 b0 = landmark_rest_.at(m.b);
     const Vec3 b1 = landmark_position(P, F_, measure_landmarks_.at(m.b));
     if (m.kind == LanteriKind::RelativePosition)
       out.push_back(((a1 - b1) - (a0 - b0)).norm() / (a0 - b0).norm());
@@ -311,7 +313,7 @@ size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
   return pyramid_->bytes() + smoothing_->bytes() + field_.size() * 4 +
          blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 + nV * 12 /*out*/ +
-         nV * 24 /*V copy*/;
+         nV * 12 /*V as float*/;
 }
 
 namespace {

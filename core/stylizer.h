@@ -80,7 +80,8 @@ class Stylizer {
   void refresh_transforms();
   void blend();
 
-  MatrixX3d V_;
+  MatrixX3f V_;  // input positions (float, like the output)
+  double diagonal_ = 1.0;
   MatrixX3i F_;  // all faces during set-up; afterwards only those landmarks sit on
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
@@ -89,6 +90,7 @@ class Stylizer {
   std::unique_ptr<CoarseSolver> solver_;
   std::map<std::string, Landmark> landmarks_;
   std::map<std::string, Landmark> measure_landmarks_;  // faces renumbered into F_
+  std::map<std::string, Vec3> landmark_rest_;          // landmark positions on the input
   std::vector<LanteriMeasure> measures_;
   std::vector<std::string> warnings_;
 

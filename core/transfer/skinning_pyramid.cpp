@@ -167,12 +167,13 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
     std::partial_sum(w.offsets.begin(), w.offsets.end(), w.offsets.begin());
     w.region.resize(w.offsets.back());
     w.weight.resize(w.offsets.back());
+    std::vector<float> value(w.offsets.back());
     std::vector<uint32_t> cursor(w.offsets.begin(), w.offsets.end() - 1);
     for (int d = 0; d < D; ++d) {
       for (const auto& e : entries[size_t(l)][size_t(d)]) {
         const uint32_t at = cursor[size_t(e.vertex)]++;
         w.region[at] = uint16_t(d);
-        w.weight[at] = e.weight;
+        value[at] = e.weight;
       }
       std::vector<Entry>().swap(entries[size_t(l)][size_t(d)]);
     }
@@ -180,13 +181,12 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       if (topo.vertex_face_offsets[size_t(v)] == topo.vertex_face_offsets[size_t(v) + 1]) {
         const uint32_t at = cursor[size_t(v)]++;
         w.region[at] = uint16_t(K);
-        w.weight[at] = 1.0f;
+        value[at] = 1.0f;
       }
       float sum = 0;
-      for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) sum += w.weight[i];
-      if (sum > 0)
-        for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i)
-          w.weight[i] /= sum;
+      for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) sum += value[i];
+      for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i)
+        w.weight[i] = uint16_t(std::lround(sum > 0 ? value[i] / sum * SparseWeights::kScale : 0));
     }
   }
 }
@@ -222,7 +222,7 @@ void SkinningPyramid::interpolate_vertex(int v, float s, BlendWeights& out) cons
         reg[n] = w.region[i];
         wt[n++] = 0.0f;
       }
-      wt[k] += factor * w.weight[i];
+      wt[k] += factor * w.weight_of(i);
     }
   };
   add(l0, 1.0f - t);

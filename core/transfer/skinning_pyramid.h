@@ -14,8 +14,10 @@ namespace lanteri {
 struct SparseWeights {
   std::vector<uint32_t> offsets;  // #V + 1
   std::vector<uint16_t> region;
-  std::vector<float> weight;
-  size_t bytes() const { return offsets.size() * 4 + region.size() * 2 + weight.size() * 4; }
+  std::vector<uint16_t> weight;  // quantized: weight / 65535 (1.5e-5 steps)
+  static constexpr float kScale = 65535.0f;
+  float weight_of(size_t i) const { return float(weight[i]) / kScale; }
+  size_t bytes() const { return offsets.size() * 4 + region.size() * 2 + weight.size() * 2; }
 };
 
 // Interpolated weights at the current smoothing field: a fixed number of slots per vertex, so

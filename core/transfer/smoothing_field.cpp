@@ -131,7 +131,7 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const Sur
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
     Eigen::MatrixXd phi = solver.info() == Eigen::Success ? Eigen::MatrixXd(solver.solve(rhs))
                                                           : Eigen::MatrixXd::Zero(n, nb);
-    dom.phi = phi.cwiseMax(0.0).cwiseMin(1.0).cast<float>();
+    dom.phi = (phi.cwiseMax(0.0).cwiseMin(1.0) * 65535.0).array().round().cast<uint16_t>().matrix();
     for (int v : verts) local[size_t(v)] = -1;
   }
 }
@@ -154,9 +154,13 @@ void SmoothingField::evaluate_domain(int d, const std::vector<double>& values,
   // Harmonic weights sum to 1 where the domain is connected to its borders; renormalize so a
   // constant value stays exactly constant.
   for (size_t i = 0; i < dom.interior.size(); ++i) {
-    const auto row = dom.phi.row(Eigen::Index(i));
-    const float total = row.sum();
-    field[size_t(dom.interior[i])] = total > 1e-6f ? row.dot(s) / total : s.mean();
+    const uint16_t* row = dom.phi.data() + i * size_t(nb);
+    float total = 0, dot = 0;
+    for (int c = 0; c < nb; ++c) {
+      total += float(row[c]);
+      dot += float(row[c]) * s[c];
+    }
+    field[size_t(dom.interior[i])] = total > 0.5f ? dot / total : s.mean();
   }
 }
 
@@ -196,7 +200,7 @@ std::vector<int> SmoothingField::update_border(int b, const std::vector<double>&
 size_t SmoothingField::bytes() const {
   size_t b = 0;
   for (const auto& d : domains_)
-    b += d.interior.size() * 4 + size_t(d.phi.size()) * 4 + d.border_ids.size() * 4;
+    b += d.interior.size() * 4 + size_t(d.phi.size()) * 2 + d.border_ids.size() * 4;
   b += dirichlet_vertex_.size() * 4;
   for (const auto& l : dirichlet_borders_) b += l.size() * 4 + 24;
   for (const auto& l : border_dirichlet_) b += l.size() * 4 + 24;

@@ -38,7 +38,9 @@ class SmoothingField {
   struct Domain {
     std::vector<int> interior;    // vertices solved for
     std::vector<int> border_ids;  // this domain's borders (columns of phi)
-    Eigen::MatrixXf phi;          // #interior by #border_ids harmonic basis
+    // #interior by #border_ids harmonic basis, row-major, as 16-bit fractions of 1 (the field
+    // only selects pyramid levels, so 1.5e-5 steps are ample).
+    Eigen::Matrix<uint16_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> phi;
   };
   int K_ = 0;
   std::vector<SmoothingBorder> borders_;

@@ -10,6 +10,9 @@
 namespace lanteri {
 namespace {
 
+// Level weights are stored as 16-bit fractions.
+constexpr double kQuantum = 1.0 / 65535.0;
+
 using test::NamedMesh;
 
 struct Case {
@@ -34,7 +37,7 @@ std::map<int, float> weights_at(const SparseWeights& w, int v) {
   std::map<int, float> m;
   for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) {
     EXPECT_FALSE(m.count(w.region[i])) << "region " << w.region[i] << " twice at vertex " << v;
-    m[w.region[i]] += w.weight[i];
+    m[w.region[i]] += w.weight_of(i);
   }
   return m;
 }
@@ -55,7 +58,7 @@ TEST(SkinningPyramid, LevelZeroIsEachRegionsShareOfAVertexsFaces) {
       }
       const auto got = weights_at(p.level(0), v);
       ASSERT_EQ(got.size(), expected.size()) << "vertex " << v;
-      for (const auto& [r, w] : expected) EXPECT_NEAR(got.at(r), w, 1e-6) << "vertex " << v;
+      for (const auto& [r, w] : expected) EXPECT_NEAR(got.at(r), w, kQuantum) << "vertex " << v;
     }
   }
   // By hand on the quadrant grid: the centre vertex touches 6 faces, the grid's diagonal
@@ -66,15 +69,15 @@ TEST(SkinningPyramid, LevelZeroIsEachRegionsShareOfAVertexsFaces) {
   const SkinningPyramid p(m.V, m.F, topo, test::quadrant_labels(n), 4);
   const auto centre = weights_at(p.level(0), test::grid_vertex(n, n / 2, n / 2));
   ASSERT_EQ(centre.size(), 4u);
-  EXPECT_NEAR(centre.at(0), 2.0f / 6, 1e-6);
-  EXPECT_NEAR(centre.at(1), 1.0f / 6, 1e-6);
-  EXPECT_NEAR(centre.at(2), 1.0f / 6, 1e-6);
-  EXPECT_NEAR(centre.at(3), 2.0f / 6, 1e-6);
+  EXPECT_NEAR(centre.at(0), 2.0f / 6, kQuantum);
+  EXPECT_NEAR(centre.at(1), 1.0f / 6, kQuantum);
+  EXPECT_NEAR(centre.at(2), 1.0f / 6, kQuantum);
+  EXPECT_NEAR(centre.at(3), 2.0f / 6, kQuantum);
   // A mid-line vertex between regions 0 and 1 (not on the other mid-line): 3 faces each.
   const auto mid = weights_at(p.level(0), test::grid_vertex(n, n / 2, 2));
   ASSERT_EQ(mid.size(), 2u);
-  EXPECT_NEAR(mid.at(0), 0.5f, 1e-6);
-  EXPECT_NEAR(mid.at(1), 0.5f, 1e-6);
+  EXPECT_NEAR(mid.at(0), 0.5f, kQuantum);
+  EXPECT_NEAR(mid.at(1), 0.5f, kQuantum);
   // Inside a quadrant: one region, weight 1.
   const auto inside = weights_at(p.level(0), test::grid_vertex(n, 1, 1));
   ASSERT_EQ(inside.size(), 1u);
@@ -97,12 +100,14 @@ TEST(SkinningPyramid, EveryLevelIsAPartitionOfUnityAndSupportGrows) {
       for (int v = 0; v < nV; ++v) {
         double sum = 0;
         for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) {
-          EXPECT_GE(w.weight[i], 0.0f);
-          EXPECT_LE(w.weight[i], 1.0f + 1e-6f);
+          EXPECT_GE(w.weight_of(i), 0.0f);
+          EXPECT_LE(w.weight_of(i), 1.0f + 1e-6f);
           EXPECT_LE(int(w.region[i]), c.K);
-          sum += w.weight[i];
+          sum += w.weight_of(i);
         }
-        EXPECT_NEAR(sum, 1.0, 1e-5) << "vertex " << v;
+        // Each stored weight is rounded by at most half a quantum.
+        const double entries = w.offsets[size_t(v) + 1] - w.offsets[size_t(v)];
+        EXPECT_NEAR(sum, 1.0, (0.5 * entries + 0.1) * kQuantum) << "vertex " << v;
         support += w.offsets[size_t(v) + 1] - w.offsets[size_t(v)] > 1;
       }
       if (previous_support >= 0) {
@@ -159,7 +164,7 @@ TEST(SkinningPyramid, ScaleInvariant) {
 std::map<int, float> top_slots(const SparseWeights& w, int v, bool* tie) {
   std::vector<std::pair<float, int>> list;
   for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i)
-    list.push_back({w.weight[i], w.region[i]});
+    list.push_back({w.weight_of(i), w.region[i]});
   std::sort(list.begin(), list.end(), std::greater<>());
   const size_t S = BlendWeights::kSlots;
   *tie = list.size() > S && std::abs(list[S - 1].first - list[S].first) < 1e-7f;
