@@ -181,30 +181,30 @@ void check_arrays(const MatrixX3d& V, const MatrixX3i& F) {
 }
 
 SurfaceTopology::SurfaceTopology(const MatrixX3i& F, int nV_) : nV(nV_), nF(int(F.rows())) {
-  // Sort the 3F half-edges by their undirected key; runs of equal keys are edges.
+  // Sort the 3F half-edges by their undirected key; runs of equal keys are edges. Sorting
+  // (key, half-edge) pairs in place keeps the comparisons in cache.
   const size_t nH = size_t(nF) * 3;
-  std::vector<uint64_t> keys(nH);
+  std::vector<std::pair<uint64_t, uint32_t>> halfedges(nH);
   for (int f = 0; f < nF; ++f)
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = uint32_t(F(f, k)), b = uint32_t(F(f, (k + 1) % 3));
-      keys[size_t(f) * 3 + k] = (uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+      halfedges[size_t(f) * 3 + k] = {(uint64_t(std::min(a, b)) << 32) | std::max(a, b),
+                                      uint32_t(f * 3 + k)};
     }
-  std::vector<uint32_t> order(nH);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) {
-    return keys[x] < keys[y] || (keys[x] == keys[y] && x < y);
-  });
+  std::sort(halfedges.begin(), halfedges.end());
   face_edges.assign(size_t(nF), {-1, -1, -1});
   edge_face_offsets.reserve(nH / 2 + 2);
   edge_faces.reserve(nH);
   for (size_t i = 0; i < nH;) {
     size_t j = i;
     const int e = int(edges.size());
-    edges.push_back({int(keys[order[i]] >> 32), int(keys[order[i]] & 0xffffffffu)});
+    const uint64_t key = halfedges[i].first;
+    edges.push_back({int(key >> 32), int(key & 0xffffffffu)});
     edge_face_offsets.push_back(int(edge_faces.size()));
-    while (j < nH && keys[order[j]] == keys[order[i]]) {
-      face_edges[order[j] / 3][order[j] % 3] = e;
-      edge_faces.push_back(int(order[j] / 3));
+    while (j < nH && halfedges[j].first == key) {
+      const uint32_t h = halfedges[j].second;
+      face_edges[h / 3][h % 3] = e;
+      edge_faces.push_back(int(h / 3));
       ++j;
     }
     i = j;

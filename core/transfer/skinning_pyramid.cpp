@@ -61,15 +61,15 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
   const auto& nbr_off = topo.vertex_vertex_offsets;
   const auto& nbr = topo.vertex_vertices;
   const int total_iterations = iterations_.back();
-  // A weight diffuses about sqrt(k / 2) rings in k Jacobi sweeps; past ~4.2 sigma its change is
-  // below 1e-5 (under the 1e-3 drop threshold), so sweeps skip vertices farther from the border.
-  auto reach = [](int k) { return int(std::ceil(3.0 * std::sqrt(double(k)) + 2.0)); };
+  // A weight diffuses about sqrt(k / 2) rings in k Jacobi sweeps; past ~3.5 sigma its change is
+  // below 2e-4 (under the 1e-3 drop threshold), so sweeps skip vertices farther from the border.
+  auto reach = [](int k) { return int(std::ceil(2.5 * std::sqrt(double(k)) + 2.0)); };
   const int max_depth = std::min(total_iterations, reach(total_iterations));
 #pragma omp parallel
   {
     std::vector<int> local_of(size_t(nV), -1);
     std::vector<int> order, depth_start, offsets, neighbours;
-    std::vector<float> cur, nxt;
+    std::vector<float> cur, nxt, inverse_degree;
 #pragma omp for schedule(dynamic, 1)
     for (int d = 0; d < D; ++d) {
       const auto& verts = domain_vertices[size_t(d)];
@@ -128,20 +128,37 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       // Level 0 entries.
       for (int v : verts) entries[0][size_t(d)].push_back({v, share(v)});
       int done = 0;
+      inverse_degree.resize(size_t(n_updated));
+      for (int i = 0; i < n_updated; ++i) {
+        const int deg = offsets[size_t(i) + 1] - offsets[size_t(i)];
+        inverse_degree[size_t(i)] = deg ? 1.0f / float(deg) : 0.0f;
+      }
+      // Sweeps alternate between the two buffers; past the updated prefix both hold the
+      // initial values, and the prefix only grows, so swapping needs no copy.
+      float* a = cur.data();
+      float* b = nxt.data();
+      const int* nb = neighbours.data();
+      const int* off = offsets.data();
       for (int l = 1; l < levels_used; ++l) {
         for (; done < iterations_[size_t(l)]; ++done) {
           const int k = done + 1;
           const int depth = std::min({k, reach(k), int(depth_start.size()) - 2});
           const int count = depth_start[size_t(std::max(depth, 0)) + 1];
           for (int i = 0; i < count; ++i) {
-            const int b = offsets[size_t(i)], e = offsets[size_t(i) + 1];
-            if (b == e) continue;
+            if (off[i] == off[i + 1]) {
+              b[i] = a[i];
+              continue;
+            }
             float sum = 0;
-            for (int j = b; j < e; ++j) sum += cur[size_t(neighbours[size_t(j)])];
-            nxt[size_t(i)] = sum / float(e - b);
+            for (int j = off[i]; j < off[i + 1]; ++j) sum += a[nb[j]];
+            b[i] = sum * inverse_degree[size_t(i)];
           }
-          std::copy(nxt.begin(), nxt.begin() + count, cur.begin());
+          std::swap(a, b);
         }
+        if (a != cur.data()) std::copy(a, a + n_local, cur.data());
+        a = cur.data();
+        b = nxt.data();
+        std::copy(a, a + n_local, b);
         // Record: the band, plus domain vertices the band never reached (weight 1).
         auto& out = entries[size_t(l)][size_t(d)];
         for (int i = 0; i < n_local; ++i)
