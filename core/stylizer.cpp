@@ -141,7 +141,11 @@ void Stylizer::set_params(const StyleParams& p) {
       a.edge != b.edge || a.vertex != b.vertex || a.normal != b.normal || a.lanteri != b.lanteri ||
       a.lanteri_weight != b.lanteri_weight)
     solve_dirty_ = true;
-  if (p.planarize != params_.planarize) transforms_dirty_ = true;
+  if (p.planarize != params_.planarize) {
+    transforms_dirty_ = true;
+    // The Lanteri constraints measure through T(p), planarization included (Eq. 3, 11).
+    if (p.coarse.lanteri && solver_->has_lanteri_constraints()) solve_dirty_ = true;
+  }
   if (p.smoothing != params_.smoothing) {
     weights_dirty_ = true;
     many_borders_dirty_ = true;
@@ -181,20 +185,27 @@ void Stylizer::set_region(int r, double planarize) {
     throw InputError("there is no region " + std::to_string(r));
   region_planarize_[size_t(r)] = planarize;
   transforms_dirty_ = true;
+  if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) solve_dirty_ = true;
+}
+
+std::vector<double> Stylizer::planarization() const {
+  std::vector<double> mu(region_planarize_.size());
+  for (size_t r = 0; r < mu.size(); ++r)
+    mu[r] = std::clamp(std::isnan(region_planarize_[r]) ? params_.planarize : region_planarize_[r],
+                       0.0, 1.0);
+  return mu;
 }
 
 void Stylizer::refresh_transforms() {
   const int K = abstraction_->graph.region_count;
+  const std::vector<double> mu = planarization();
   const auto n1 = solver_->current_normals();
   const auto c1 = solver_->current_centroids();
   const auto& n0 = solver_->rest_normals();
   const auto& c0 = solver_->rest_centroids();
   for (int r = 0; r < K; ++r) {
-    double mu =
-        std::isnan(region_planarize_[size_t(r)]) ? params_.planarize : region_planarize_[size_t(r)];
-    mu = std::clamp(mu, 0.0, 1.0);
     transforms_[size_t(r)] =
-        region_transform(n0[size_t(r)], c0[size_t(r)], n1[size_t(r)], c1[size_t(r)], mu,
+        region_transform(n0[size_t(r)], c0[size_t(r)], n1[size_t(r)], c1[size_t(r)], mu[size_t(r)],
                          abstraction_->plane_normal.row(r), abstraction_->plane_centroid.row(r));
   }
   transforms_[size_t(K)] = Affine{};
@@ -229,6 +240,7 @@ const MatrixX3f& Stylizer::update() {
   if (solve_dirty_) {
     auto t0 = Clock::now();
     solver_->set_weights(params_.coarse);
+    solver_->set_planarization(planarization());
     last_solve_ = solver_->solve();
     solve_dirty_ = false;
     transforms_dirty_ = true;

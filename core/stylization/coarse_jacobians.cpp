@@ -180,7 +180,7 @@ void LanteriCost::transform(const LandmarkTransform& t, double const* const* x, 
     RegionGeometry g;
     g.evaluate(t.shapes[i], x, blocks(), t.eps2, dq != nullptr);
     const BlendedRegionPoint f{(*t.rest_normal)[size_t(r)],
-                               t.blend.point - (*t.rest_centroid)[size_t(r)], t.blend.weights[i]};
+                               t.planarized(r) - (*t.rest_centroid)[size_t(r)], t.blend.weights[i]};
     Jet n[3], c[3], out[3];
     for (int k = 0; k < 3; ++k) {
       n[k] = Jet(g.n[k], k);

@@ -30,6 +30,7 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   for (size_t p = 0; p < adj.size(); ++p)
     border_length_w_[p] = mean_len > 0 ? adj[p].length / mean_len : 1.0;
   region_planarity_.assign(size_t(K), 1.0);
+  region_mu_.assign(size_t(K), 0.0);
   region_active_.assign(size_t(K), 0);
   std::vector<int> triangles(size_t(K), 0);
   for (int r : abs_.triangle_region) ++triangles[size_t(r)];
@@ -160,6 +161,9 @@ void CoarseSolver::build() {
     LandmarkTransform t;
     t.rest_normal = &rest_normal_;
     t.rest_centroid = &rest_centroid_;
+    t.planarize = &region_mu_;
+    t.plane_normal = &abs_.plane_normal;
+    t.plane_centroid = &abs_.plane_centroid;
     t.eps2 = eps2_;
     t.blend.point = blend.point;
     for (size_t i = 0; i < blend.regions.size(); ++i) {
@@ -222,6 +226,12 @@ void CoarseSolver::set_region_planarity(int region, double factor) {
   region_planarity_[size_t(region)] = std::max(0.0, factor);
 }
 
+void CoarseSolver::set_planarization(const std::vector<double>& mu) {
+  if (mu.size() != region_mu_.size())
+    throw InputError("internal: one planarization value per region is needed");
+  region_mu_ = mu;
+}
+
 SolveReport CoarseSolver::run(bool rest) {
   apply_weights(rest);
   ceres::Solver::Options options;
@@ -273,8 +283,13 @@ SolveReport CoarseSolver::solve() {
   SolveReport report;
   double total_weight = 0;
   for (size_t p = 0; p < border_scale_.size(); ++p) total_weight += border_scale_[p];
-  if (weights_.exaggeration == 0.0 || total_weight == 0.0) {
-    x_ = rest_x_;  // exactly the rest state: zero exaggeration gives the scan back
+  // With nothing to exaggerate, the rest state is the answer (the scan comes back exactly) --
+  // unless the Lanteri constraints have planarization to make up for.
+  bool planarized = false;
+  for (double mu : region_mu_) planarized |= mu > 0.0;
+  const bool lanteri_active = weights_.lanteri && !constraints_.empty() && planarized;
+  if ((weights_.exaggeration == 0.0 || total_weight == 0.0) && !lanteri_active) {
+    x_ = rest_x_;
     apply_weights(false);
     report.skipped = true;
     report.converged = true;

@@ -57,6 +57,9 @@ class CoarseSolver {
   void set_border_scale(int pair, double scale);
   // Per-region factor on lambda_f.
   void set_region_planarity(int region, double factor);
+  // Planarization mu_r of each region, which the Lanteri constraints see through T(p) (Eq. 3).
+  void set_planarization(const std::vector<double>& mu);
+  bool has_lanteri_constraints() const { return !constraints_.empty(); }
 
   // Solves the current weights from the last solution. Re-solves the rest state first when a
   // weight that shapes it changed.
@@ -92,6 +95,7 @@ class CoarseSolver {
   std::vector<double> border_length_w_;   // w_ij per adjacency
   std::vector<double> region_planarity_;  // factor per region
   std::vector<char> region_active_;       // regions in the solve
+  std::vector<double> region_mu_;         // planarization per region (Lanteri's T(p))
   bool rest_dirty_ = true;
 
   std::vector<double> input_x_, rest_x_, x_;  // 3A anchor coordinates

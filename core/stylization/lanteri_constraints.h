@@ -51,14 +51,26 @@ struct LandmarkBlend {
   std::vector<double> weights;  // skinning weights (sum to 1 over regions and outside)
 };
 
-// T(p) p for a landmark inside a residual: sum_r w_r (R(n0_r, n_r) (p - c0_r) + c_r), where
+// T(p) p for a landmark inside a residual: sum_r w_r (R(n0_r, n_r) (T^p_r p - c0_r) + c_r), where
 // n_r, c_r come from the anchors and n0_r, c0_r are the rest planes (outside: identity).
 struct LandmarkTransform {
   LandmarkBlend blend;
   std::vector<RegionShape> shapes;  // one per blend region, indexed into the residual's blocks
   const std::vector<Vec3>* rest_normal = nullptr;
   const std::vector<Vec3>* rest_centroid = nullptr;
+  // Planarization T^p(mu_r) toward each region's full-resolution plane (Eq. 5); optional.
+  const std::vector<double>* planarize = nullptr;
+  const MatrixX3d* plane_normal = nullptr;
+  const MatrixX3d* plane_centroid = nullptr;
   double eps2 = 0;
+
+  // The landmark after region r's planarization: p - mu_r n_r (n_r . (p - c_r)).
+  Vec3 planarized(int r) const {
+    if (!planarize || (*planarize)[size_t(r)] == 0.0) return blend.point;
+    const Vec3 n = plane_normal->row(r);
+    const Vec3 c = plane_centroid->row(r);
+    return blend.point - (*planarize)[size_t(r)] * n * n.dot(blend.point - c);
+  }
 
   template <typename T>
   void apply(T const* const* x, T out[3]) const {
@@ -74,8 +86,8 @@ struct LandmarkTransform {
       const Vec3& c0 = (*rest_centroid)[size_t(r)];
       const T n0[3] = {T(n0d[0]), T(n0d[1]), T(n0d[2])};
       rotation_between(n0, n, R);
-      const T d[3] = {T(blend.point[0] - c0[0]), T(blend.point[1] - c0[1]),
-                      T(blend.point[2] - c0[2])};
+      const Vec3 p = planarized(r);
+      const T d[3] = {T(p[0] - c0[0]), T(p[1] - c0[1]), T(p[2] - c0[2])};
       for (int k = 0; k < 3; ++k)
         out[k] += T(blend.weights[i]) *
                   (R[3 * k] * d[0] + R[3 * k + 1] * d[1] + R[3 * k + 2] * d[2] + c[k]);

@@ -115,7 +115,9 @@ TEST(Stylizer, PlanarizeFlattensRegionsMonotonically) {
 
 TEST(Stylizer, TransferOnlyChangesDoNotResolve) {
   const Case c = corpus()[1];
-  Stylizer s(c.mesh.V, c.mesh.F, c.labels, c.landmarks);
+  // Without landmarks: with them, planarization is part of the Lanteri constraints' T(p) and
+  // does re-solve (LanteriConstraintsSeePlanarization below).
+  Stylizer s(c.mesh.V, c.mesh.F, c.labels, {});
   s.set_params(params(1.6, 0.0));
   const MatrixX3f first = s.update();
   EXPECT_TRUE(s.last_update_solved());
@@ -228,6 +230,20 @@ TEST(Stylizer, BadInputThrowsInputError) {
   ASSERT_GE(a, 0);
   EXPECT_THROW(s.set_border(a, b, 2.0, std::nan("")), InputError);
   EXPECT_THROW(s.set_border(a, b, std::nan(""), 2.0), InputError);
+}
+
+TEST(Stylizer, LanteriConstraintsSeePlanarization) {
+  const Case c = corpus()[1];
+  ASSERT_FALSE(c.landmarks.empty());
+  Stylizer s(c.mesh.V, c.mesh.F, c.labels, c.landmarks);
+  s.set_params(params(1.6, 0.0));
+  s.update();
+  s.set_params(params(1.6, 0.5));
+  s.update();
+  EXPECT_TRUE(s.last_update_solved()) << "T(p) includes T^p(mu), so mu re-solves";
+  s.set_params(params(1.6, 0.5, 2.0));
+  s.update();
+  EXPECT_FALSE(s.last_update_solved()) << "smoothing never re-solves";
 }
 
 }  // namespace

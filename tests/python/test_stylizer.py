@@ -140,19 +140,42 @@ def test_one_border_moves_mostly_its_neighbourhood(head_scan):
 
 
 def test_transfer_only_changes_do_not_resolve(builtin_head):
-    V, F, labels, s = make(builtin_head)
+    V, F, labels, s = make(builtin_head, landmarks=False)
     s.set_params(exaggeration=1.0)
     s.update()
     assert s.timings["solved"]
     s.set_params(planarize=0.4)
     s.update()
     assert not s.timings["solved"]
-    s.set_params(smoothing=2.5)
+    s.set_params(smoothing=2.0)
+    s.update()
+    assert not s.timings["solved"]
+    s.set_border(*map(int, s.abstraction.adjacency[0]), smoothing=0.5)
     s.update()
     assert not s.timings["solved"]
     s.set_params(exaggeration=1.2)
     s.update()
     assert s.timings["solved"]
+
+
+def test_lanteri_constraints_see_planarization(head_scan):
+    """T(p) includes T^p(mu) (Eq. 3, 11): with landmarks, planarizing re-solves and the
+    measurements stay closer than with the constraints off."""
+    V, F, lm = head_scan
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    changes = {}
+    for on in (True, False):
+        s = lanteri.Stylizer(V, F, labels, lm)
+        s.set_params(exaggeration=1.0, lanteri=on)
+        s.update()
+        s.set_params(planarize=0.5)
+        P = np.array(s.update(), dtype=np.float64)
+        assert s.timings["solved"] == on
+        changes[on] = np.array(s.measure_changes(P))
+    # Flattening moves a nose tip toward its plane, which no rigid region motion fully undoes,
+    # but the constraints take a third or more off the drift.
+    assert changes[True].max() < 0.75 * changes[False].max(), changes
+    assert changes[True].mean() < 0.75 * changes[False].mean(), changes
 
 
 def test_one_border_smoothing_touches_two_regions(builtin_head):
