@@ -9,7 +9,7 @@ import pytest
 import lanteri
 
 
-@pytest.fixture(params=["bunny", "fandisk", "head_scan", "builtin_head"])
+@pytest.fixture(params=["bunny", "fandisk", "head_scan", "posed_scan", "builtin_head"])
 def mesh(request):
     V, F, *_ = request.getfixturevalue(request.param)
     return V, F

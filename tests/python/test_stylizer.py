@@ -19,7 +19,7 @@ def make(mesh, regions=24, landmarks=True):
     return V, F, labels, lanteri.Stylizer(V, F, labels, lm)
 
 
-@pytest.fixture(params=["builtin_head", "head_scan", "bunny"])
+@pytest.fixture(params=["builtin_head", "head_scan", "posed_scan", "bunny"])
 def corpus(request):
     return request.getfixturevalue(request.param)
 
