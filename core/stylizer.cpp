@@ -48,6 +48,11 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   if (int(labels.size()) != int(F_.rows()))
     throw InputError("got " + std::to_string(labels.size()) + " region labels for " +
                      std::to_string(F_.rows()) + " faces: give one label per (triangulated) face");
+  int max_label = -1;
+  for (int l : labels) max_label = std::max(max_label, l);
+  if (max_label >= 65000)
+    throw InputError("region label " + std::to_string(max_label) +
+                     " is too large: number regions 0..K-1 with K below 65000");
   topo_ = std::make_unique<SurfaceTopology>(F_, int(V.rows()));
   const MeshReport report = analyze_mesh(V, F_, *topo_);
   // The stylized area must be manifold: no non-manifold edge or vertex may touch a region.
@@ -154,6 +159,12 @@ void Stylizer::set_params(const StyleParams& p) {
 }
 
 void Stylizer::set_border(int i, int j, double exaggeration_scale, double smoothing) {
+  if (std::isinf(exaggeration_scale) || std::isinf(smoothing))
+    throw InputError("border values must be finite numbers");
+  const int b = smoothing_->border_index(i, j);
+  if (b < 0 && !std::isnan(smoothing))
+    throw InputError("regions " + std::to_string(i) + " and " + std::to_string(j) +
+                     " do not share a border to smooth");
   if (!std::isnan(exaggeration_scale)) {
     const auto& adj = abstraction_->graph.adjacency;
     int pair = -1;
@@ -165,13 +176,7 @@ void Stylizer::set_border(int i, int j, double exaggeration_scale, double smooth
     solver_->set_border_scale(pair, exaggeration_scale);
     solve_dirty_ = true;
   }
-  const int b = smoothing_->border_index(i, j);
-  if (b < 0) {
-    if (!std::isnan(smoothing))
-      throw InputError("regions " + std::to_string(i) + " and " + std::to_string(j) +
-                       " do not share a border to smooth");
-    return;
-  }
+  if (b < 0) return;
   const double old = border_smoothing_[size_t(b)];
   if ((std::isnan(old) && std::isnan(smoothing)) || old == smoothing) return;
   border_smoothing_[size_t(b)] = smoothing;
@@ -204,6 +209,11 @@ void Stylizer::refresh_transforms() {
   const auto& n0 = solver_->rest_normals();
   const auto& c0 = solver_->rest_centroids();
   for (int r = 0; r < K; ++r) {
+    // Regions outside the solve (closed parts, degenerate regions) stay as they are.
+    if (!solver_->region_active(r)) {
+      transforms_[size_t(r)] = Affine{};
+      continue;
+    }
     transforms_[size_t(r)] =
         region_transform(n0[size_t(r)], c0[size_t(r)], n1[size_t(r)], c1[size_t(r)], mu[size_t(r)],
                          abstraction_->plane_normal.row(r), abstraction_->plane_centroid.row(r));
@@ -280,7 +290,14 @@ const MatrixX3f& Stylizer::update() {
   return out_;
 }
 
+void Stylizer::check_positions(const MatrixX3d& P) const {
+  if (P.rows() != V_.rows())
+    throw InputError("got " + std::to_string(P.rows()) + " positions for a mesh of " +
+                     std::to_string(V_.rows()) + " vertices");
+}
+
 std::vector<double> Stylizer::measure(const MatrixX3d& P) const {
+  check_positions(P);
   std::vector<double> out;
   for (const auto& m : measures_) {
     const Vec3 a = landmark_position(P, F_, measure_landmarks_.at(m.a));
@@ -295,6 +312,7 @@ std::vector<double> Stylizer::measure(const MatrixX3d& P) const {
 }
 
 std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
+  check_positions(P);
   std::vector<double> out;
   double scale = 0;
   int n = 0;

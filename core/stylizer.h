@@ -79,6 +79,7 @@ class Stylizer {
  private:
   void refresh_transforms();
   std::vector<double> planarization() const;  // mu_r per region (override or global)
+  void check_positions(const MatrixX3d& P) const;
   void blend();
 
   MatrixX3f V_;  // input positions (float, like the output)

@@ -104,7 +104,14 @@ def _landmarks(V: np.ndarray, F: np.ndarray, landmarks: Mapping[str, LandmarkSpe
             out[name] = _core.Landmark(name, vertex=int(spec))
         elif isinstance(spec, tuple) and len(spec) == 2 and np.ndim(spec[1]) == 1:
             face, bary = spec
-            out[name] = _core.Landmark(name, face=int(face), barycentric=np.asarray(bary, float))
+            bary = np.asarray(bary, dtype=float)
+            if not 0 <= int(face) < len(F):
+                raise ValueError(f"landmark {name!r}: face {face} is not in the mesh")
+            if bary.shape != (3,) or not np.isfinite(bary).all() or (bary < -1e-9).any() \
+                    or abs(bary.sum() - 1) > 1e-6:
+                raise ValueError(f"landmark {name!r}: barycentric coordinates must be three "
+                                 "non-negative numbers that sum to 1")
+            out[name] = _core.Landmark(name, face=int(face), barycentric=bary)
         else:
             p = np.asarray(spec, dtype=float)
             if p.shape != (3,):

@@ -94,7 +94,14 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
   }
   for (int r = 0; r < K; ++r) {
     const double n = abs.plane_normal.row(r).norm();
-    if (n > 0) abs.plane_normal.row(r) /= n;
+    if (n > 1e-300 && std::isfinite(n)) {
+      abs.plane_normal.row(r) /= n;
+    } else if (g.region_faces[size_t(r)] > 0) {
+      // All its faces are degenerate (or cancel out): no plane to stylize toward.
+      abs.plane_normal.row(r) = Vec3::Zero();
+      abs.warnings.push_back("region " + std::to_string(r) +
+                             " has no area (its faces are degenerate); it stays as it is");
+    }
     if (g.region_area[size_t(r)] > 0) abs.plane_centroid.row(r) /= g.region_area[size_t(r)];
   }
 
@@ -257,7 +264,7 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
     int folded = 0;
     std::set<std::pair<size_t, int>> crossing;  // (polyline, segment) to split
     for (int r = 0; r < K; ++r) {
-      if (abs.region_loop_edges[size_t(r)].empty()) continue;
+      if (abs.region_loop_edges[size_t(r)].empty() || abs.plane_normal.row(r).isZero()) continue;
       const Vec3 n = abs.plane_normal.row(r);
       const Vec3 e1 = n.unitOrthogonal(), e2 = n.cross(e1);
       const Vec3 c = abs.plane_centroid.row(r);

@@ -35,7 +35,8 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   std::vector<int> triangles(size_t(K), 0);
   for (int r : abs_.triangle_region) ++triangles[size_t(r)];
   for (int r = 0; r < K; ++r)
-    region_active_[size_t(r)] = !abs_.region_loop_edges[size_t(r)].empty() && triangles[size_t(r)];
+    region_active_[size_t(r)] = !abs_.region_loop_edges[size_t(r)].empty() &&
+                                triangles[size_t(r)] && !abs_.plane_normal.row(r).isZero();
   rest_normal_.assign(size_t(K), Vec3::UnitZ());
   rest_centroid_.assign(size_t(K), Vec3::Zero());
   for (int r = 0; r < K; ++r) plane_of(r, x_, rest_normal_[size_t(r)], rest_centroid_[size_t(r)]);
@@ -222,8 +223,9 @@ void CoarseSolver::set_border_scale(int pair, double scale) {
 void CoarseSolver::set_region_planarity(int region, double factor) {
   if (region < 0 || region >= int(region_planarity_.size()))
     throw InputError("there is no region " + std::to_string(region));
+  factor = std::max(0.0, factor);
   if (region_planarity_[size_t(region)] != factor) rest_dirty_ = true;
-  region_planarity_[size_t(region)] = std::max(0.0, factor);
+  region_planarity_[size_t(region)] = factor;
 }
 
 void CoarseSolver::set_planarization(const std::vector<double>& mu) {

@@ -78,6 +78,8 @@ class CoarseSolver {
   std::vector<Vec3> current_centroids() const;
   double mean_edge_length() const { return mean_edge_; }
   int anchor_count() const { return int(x_.size() / 3); }
+  // Regions the solve moves (others keep the identity transform).
+  bool region_active(int r) const { return region_active_[size_t(r)] != 0; }
   int solved_anchor_count() const;
 
  private:

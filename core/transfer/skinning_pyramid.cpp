@@ -143,7 +143,9 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
         for (; done < iterations_[size_t(l)]; ++done) {
           const int k = done + 1;
           const int depth = std::min({k, reach(k), int(depth_start.size()) - 2});
-          const int count = depth_start[size_t(std::max(depth, 0)) + 1];
+          // A domain with no border vertex (a closed part on its own) has nothing to sweep.
+          const int count =
+              depth_start.size() < 2 ? 0 : depth_start[size_t(std::max(depth, 0)) + 1];
           for (int i = 0; i < count; ++i) {
             if (off[i] == off[i + 1]) {
               b[i] = a[i];

@@ -131,7 +131,8 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const Sur
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
     Eigen::MatrixXd phi = solver.info() == Eigen::Success ? Eigen::MatrixXd(solver.solve(rhs))
                                                           : Eigen::MatrixXd::Zero(n, nb);
-    dom.phi = (phi.cwiseMax(0.0).cwiseMin(1.0) * 65535.0).array().round().cast<uint16_t>().matrix();
+    phi = phi.unaryExpr([](double x) { return std::isfinite(x) ? std::clamp(x, 0.0, 1.0) : 0.0; });
+    dom.phi = (phi * 65535.0).array().round().cast<uint16_t>().matrix();
     for (int v : verts) local[size_t(v)] = -1;
   }
 }

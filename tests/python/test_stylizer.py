@@ -255,3 +255,53 @@ def test_memory_per_vertex(head_scan):
     V, F, lm = head_scan
     s = lanteri.Stylizer(V, F, lanteri.segment_vsa(V, F), lm)
     assert s.memory_bytes / len(V) < 300
+
+
+def icosphere():
+    t = (1 + 5**0.5) / 2
+    V = np.array([[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
+                  [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]], float)
+    F = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9],
+                  [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2],
+                  [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10],
+                  [8, 6, 7], [9, 8, 1]], np.int32)
+    return V / np.linalg.norm(V, axis=1, keepdims=True), F
+
+
+def test_a_closed_region_on_its_own_stays_as_it_is():
+    V, F = icosphere()
+    s = lanteri.Stylizer(V, F, np.zeros(len(F), np.int32))
+    assert any("no border" in w for w in s.warnings)
+    s.set_params(exaggeration=2.0, planarize=1.0)
+    assert np.abs(s.update() - V).max() < 1e-6
+
+
+def test_a_region_without_area_is_left_alone():
+    V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0], [3, 0, 0]], float)
+    F = np.array([[0, 1, 3], [1, 2, 3], [1, 4, 2]], np.int32)  # face 2 is a segment
+    s = lanteri.Stylizer(V, F, [0, 0, 1])
+    assert any("no area" in w for w in s.warnings)
+    s.set_params(exaggeration=2.0, planarize=0.5)
+    assert np.isfinite(s.update()).all()
+
+
+def test_label_ids_must_fit():
+    V, F = icosphere()
+    labels = np.zeros(len(F), np.int32)
+    labels[0] = 70000
+    with pytest.raises(lanteri.InputError, match="too large"):
+        lanteri.Stylizer(V, F, labels)
+
+
+def test_bad_border_values_and_positions(builtin_head):
+    V, F, labels, s = make(builtin_head)
+    i, j = map(int, s.abstraction.adjacency[0])
+    with pytest.raises(ValueError, match="finite"):
+        s.set_border(i, j, exaggeration=float("inf"))
+    with pytest.raises(ValueError, match="positions"):
+        s.measure_changes(V[:5])
+    face = int(np.flatnonzero((F == 0).any(1))[0])
+    with pytest.raises(ValueError, match="barycentric"):
+        lanteri.Stylizer(V, F, labels, {"nose_tip": (face, [0.5, 0.5, 0.5])})
+    s2 = lanteri.Stylizer(V, F, labels, {"nose_tip": (face, [0.2, 0.3, 0.5])})
+    assert s2.measures == ["nose_tip (position)"]
