@@ -204,8 +204,8 @@ std::vector<double> Stylizer::planarization() const {
 void Stylizer::refresh_transforms() {
   const int K = abstraction_->graph.region_count;
   const std::vector<double> mu = planarization();
-  const auto n1 = solver_->current_normals();
-  const auto c1 = solver_->current_centroids();
+  std::vector<Vec3> n1, c1;
+  solver_->current_planes(n1, c1);  // one pass over the regions for both
   const auto& n0 = solver_->rest_normals();
   const auto& c0 = solver_->rest_centroids();
   for (int r = 0; r < K; ++r) {

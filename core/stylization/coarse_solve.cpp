@@ -334,15 +334,21 @@ MatrixX3d CoarseSolver::input_anchors() const { return as_matrix(input_x_); }
 MatrixX3d CoarseSolver::rest_anchors() const { return as_matrix(rest_x_); }
 MatrixX3d CoarseSolver::current_anchors() const { return as_matrix(x_); }
 
+void CoarseSolver::current_planes(std::vector<Vec3>& normals, std::vector<Vec3>& centroids) const {
+  normals.resize(rest_normal_.size());
+  centroids.resize(rest_normal_.size());
+  for (size_t r = 0; r < normals.size(); ++r) plane_of(int(r), x_, normals[r], centroids[r]);
+}
+
 std::vector<Vec3> CoarseSolver::current_normals() const {
-  std::vector<Vec3> n(rest_normal_.size()), c(rest_normal_.size());
-  for (size_t r = 0; r < n.size(); ++r) plane_of(int(r), x_, n[r], c[r]);
+  std::vector<Vec3> n, c;
+  current_planes(n, c);
   return n;
 }
 
 std::vector<Vec3> CoarseSolver::current_centroids() const {
-  std::vector<Vec3> n(rest_normal_.size()), c(rest_normal_.size());
-  for (size_t r = 0; r < n.size(); ++r) plane_of(int(r), x_, n[r], c[r]);
+  std::vector<Vec3> n, c;
+  current_planes(n, c);
   return c;
 }
 

@@ -74,6 +74,7 @@ class CoarseSolver {
   // Region planes of the coarse mesh (Eq. 2 normals, triangle centroids) at rest and now.
   const std::vector<Vec3>& rest_normals() const { return rest_normal_; }
   const std::vector<Vec3>& rest_centroids() const { return rest_centroid_; }
+  void current_planes(std::vector<Vec3>& normals, std::vector<Vec3>& centroids) const;
   std::vector<Vec3> current_normals() const;
   std::vector<Vec3> current_centroids() const;
   double mean_edge_length() const { return mean_edge_; }

@@ -15,15 +15,20 @@ from . import operators, overlay, panels, properties, session
 CLASSES = properties.CLASSES + operators.CLASSES + panels.CLASSES
 
 
-@bpy.app.handlers.persistent
-def _on_load_pre(*_args):
-    """A new file: end a live session and drop Stylizers cached for the old file's objects."""
+def _end_live_session():
+    """Cancels a live session (restoring its shape key) and drops every cached Stylizer."""
     live = session.live_session()
     if live is not None:
         live.request = "cancel"
         live.cancel()
         session.set_live_session(None)
     session.forget()
+
+
+@bpy.app.handlers.persistent
+def _on_load_pre(*_args):
+    """A new file: end a live session and drop Stylizers cached for the old file's objects."""
+    _end_live_session()
 
 
 def register():
@@ -37,12 +42,7 @@ def register():
 def unregister():
     if _on_load_pre in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(_on_load_pre)
-    live = session.live_session()
-    if live is not None:
-        live.request = "cancel"
-        live.cancel()
-        session.set_live_session(None)
-    session.forget()
+    _end_live_session()
     overlay.unregister()
     properties.unregister()
     for cls in reversed(CLASSES):

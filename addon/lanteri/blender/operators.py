@@ -42,6 +42,12 @@ def _ok(obj, status):
     obj.lanteri.status = status
 
 
+def _active_mesh(context):
+    """The active object if it is a mesh (what the look and border operators need), else None."""
+    obj = context.active_object
+    return obj if obj is not None and obj.type == "MESH" else None
+
+
 def _mesh_poll(cls, context):
     if api is None:
         compat.poll_message(cls, "The native core of Lanteri is missing (see the Lanteri tab)")
@@ -280,8 +286,7 @@ class LANTERI_OT_select_border(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == "MESH"
+        return _active_mesh(context) is not None
 
     def execute(self, context):
         obj = context.active_object
@@ -307,8 +312,7 @@ class LANTERI_OT_save_look(bpy.types.Operator, ExportHelper):
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == "MESH"
+        return _active_mesh(context) is not None
 
     def execute(self, context):
         obj = context.active_object
@@ -333,8 +337,7 @@ class LANTERI_OT_apply_look(bpy.types.Operator, ImportHelper):
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == "MESH"
+        return _active_mesh(context) is not None
 
     def execute(self, context):
         obj = context.active_object
