@@ -12,6 +12,8 @@ add_library(lanteri_core STATIC
   stylization/coarse_solve.cpp
   transfer/skinning_pyramid.cpp
   transfer/smoothing_field.cpp
+  transfer/harmonic.cpp
+  transfer/anchor_correction.cpp
   stylizer.cpp
 )
 target_include_directories(lanteri_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

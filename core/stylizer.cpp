@@ -15,7 +15,8 @@ double since(Clock::time_point t0) {
 
 // Skinning weights at a landmark: its vertex's, or its face's vertices' blended barycentrically.
 LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F,
-                       const BlendWeights& w, int K) {
+                       const BlendWeights& w, const AnchorCorrection& correction,
+                       const Abstraction& abstraction, const std::vector<double>& guard, int K) {
   LandmarkBlend b;
   b.point = landmark_position(V, F, l);
   std::map<int, double> acc;
@@ -32,6 +33,20 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
   for (const auto& [r, x] : acc) {
     b.regions.push_back(r);
     b.weights.push_back(x);
+    // The anchor correction's weights at the landmark, as the transfer will apply them.
+    std::vector<double> kappa;
+    auto add_kappa = [&](int v, double f) {
+      const std::vector<double> k =
+          correction.weights(v, r, int(abstraction.region_anchors[size_t(r)].size()));
+      if (kappa.empty()) kappa.assign(k.size(), 0.0);
+      for (size_t a = 0; a < k.size() && a < kappa.size(); ++a) kappa[a] += f * k[a];
+    };
+    if (l.vertex >= 0)
+      add_kappa(l.vertex, 1.0);
+    else
+      for (int k = 0; k < 3; ++k) add_kappa(F(l.face, k), l.barycentric[k]);
+    for (double& k : kappa) k *= guard[size_t(r)];
+    b.kappa.push_back(std::move(kappa));
   }
   return b;
 }
@@ -91,6 +106,10 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
                                                pyramid_options);
   setup_seconds["pyramid"] = since(t0);
   t0 = Clock::now();
+  correction_ = std::make_unique<AnchorCorrection>(V, F_, *topo_, *abstraction_, *pyramid_);
+  guard_ = sliver_guard(*abstraction_);
+  setup_seconds["anchor_correction"] = since(t0);
+  t0 = Clock::now();
   smoothing_ = std::make_unique<SmoothingField>(V, F_, *topo_, abstraction_->graph);
   setup_seconds["smoothing_field"] = since(t0);
 
@@ -109,12 +128,18 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   for (const auto& m : measures_) {
     LanteriConstraint c;
     c.kind = m.kind;
-    c.a = blend_at(landmarks_.at(m.a), V, F_, blend_weights_, K);
-    if (!m.b.empty()) c.b = blend_at(landmarks_.at(m.b), V, F_, blend_weights_, K);
+    c.a =
+        blend_at(landmarks_.at(m.a), V, F_, blend_weights_, *correction_, *abstraction_, guard_, K);
+    if (!m.b.empty())
+      c.b = blend_at(landmarks_.at(m.b), V, F_, blend_weights_, *correction_, *abstraction_, guard_,
+                     K);
     constraints.push_back(std::move(c));
   }
   solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints));
   transforms_.assign(size_t(K) + 1, Affine{});
+  residuals_.resize(size_t(K));
+  for (int r = 0; r < K; ++r)
+    residuals_[size_t(r)].setZero(Eigen::Index(abstraction_->region_anchors[size_t(r)].size()), 3);
   out_.resize(V.rows(), 3);
   setup_seconds["solver"] = since(t0);
   // The adjacency and the faces are only needed to set up (updates read the pyramid and the
@@ -201,22 +226,37 @@ std::vector<double> Stylizer::planarization() const {
   return mu;
 }
 
+MatrixX3d Stylizer::bend_limited(MatrixX3d residuals, int r) const {
+  // A region's anchors may bend it by at most 4 % of its size (sqrt of its area) beyond its
+  // fitted motion. Past that the coarse solution folds the region onto itself (a sliver region
+  // whose anchors crowd together, inside a nostril) and following it would flip triangles; the
+  // correction is scaled down so the region moves with its fitted transform instead.
+  const double size = std::sqrt(abstraction_->graph.region_area[size_t(r)]);
+  const double bend = residuals.rows() ? residuals.rowwise().norm().maxCoeff() : 0.0;
+  if (bend > kMaxBend * size) residuals *= kMaxBend * size / bend;
+  return residuals;
+}
+
 void Stylizer::refresh_transforms() {
   const int K = abstraction_->graph.region_count;
   const std::vector<double> mu = planarization();
-  std::vector<Vec3> n1, c1;
-  solver_->current_planes(n1, c1);  // one pass over the regions for both
-  const auto& n0 = solver_->rest_normals();
-  const auto& c0 = solver_->rest_centroids();
+  const std::vector<Vec3> normals = solver_->current_normals();
   for (int r = 0; r < K; ++r) {
     // Regions outside the solve (closed parts, degenerate regions) stay as they are.
     if (!solver_->region_active(r)) {
       transforms_[size_t(r)] = Affine{};
+      residuals_[size_t(r)].setZero();
       continue;
     }
-    transforms_[size_t(r)] =
-        region_transform(n0[size_t(r)], c0[size_t(r)], n1[size_t(r)], c1[size_t(r)], mu[size_t(r)],
-                         abstraction_->plane_normal.row(r), abstraction_->plane_centroid.row(r));
+    transforms_[size_t(r)] = solver_->region_transform(
+        r, mu[size_t(r)], abstraction_->plane_normal.row(r), abstraction_->plane_centroid.row(r));
+    // Planarization flattens the bend as it flattens the scan: mu of each residual's height over
+    // the region's current plane goes, so mu = 1 still gives flat planes.
+    const Vec3 n = normals[size_t(r)];
+    MatrixX3d residuals = solver_->region_residuals(r);
+    residuals -= mu[size_t(r)] * (residuals * n) * n.transpose();
+    residuals *= guard_[size_t(r)];
+    residuals_[size_t(r)] = residuals.cast<float>();
   }
   transforms_[size_t(K)] = Affine{};
 }
@@ -227,6 +267,7 @@ void Stylizer::blend() {
   const uint16_t* reg = blend_weights_.region.data();
   const float* wt = blend_weights_.weight.data();
   const Affine* T = transforms_.data();
+  const int K = abstraction_->graph.region_count;
 #pragma omp parallel for schedule(static)
   for (int v = 0; v < nV; ++v) {
     const Eigen::Vector3d x = V_.row(v).cast<double>();
@@ -234,8 +275,9 @@ void Stylizer::blend() {
     for (int s = 0; s < S; ++s) {
       const float w = wt[size_t(v) * S + size_t(s)];
       if (w == 0.0f) continue;
-      const Affine& t = T[reg[size_t(v) * S + size_t(s)]];
-      y += double(w) * (t.A * x + t.b);
+      const int r = reg[size_t(v) * S + size_t(s)];
+      y += double(w) * T[r](x);
+      if (r < K) correction_->add(v, r, residuals_[size_t(r)].data(), double(w), y);
     }
     out_.row(v) = y.cast<float>();
   }
@@ -341,7 +383,7 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
 
 size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
-  return pyramid_->bytes() + smoothing_->bytes() + field_.size() * 4 +
+  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + field_.size() * 4 +
          blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 + nV * 12 /*out*/ +
          nV * 12 /*V as float*/;
 }

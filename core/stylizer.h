@@ -11,6 +11,7 @@
 #include "abstraction/abstraction.h"
 #include "stylization/coarse_solve.h"
 #include "stylization/lanteri_constraints.h"
+#include "transfer/anchor_correction.h"
 #include "transfer/skinning_pyramid.h"
 #include "transfer/smoothing_field.h"
 
@@ -81,6 +82,8 @@ class Stylizer {
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
   void blend();
+  static constexpr double kMaxBend = 0.04;  // see bend_limited()
+  MatrixX3d bend_limited(MatrixX3d residuals, int r) const;
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
@@ -90,6 +93,8 @@ class Stylizer {
   std::unique_ptr<SkinningPyramid> pyramid_;
   std::unique_ptr<SmoothingField> smoothing_;
   std::unique_ptr<CoarseSolver> solver_;
+  std::unique_ptr<AnchorCorrection> correction_;
+  std::vector<double> guard_;  // sliver_guard: how much of its anchor correction a region takes
   std::map<std::string, Landmark> landmarks_;
   std::map<std::string, Landmark> measure_landmarks_;  // faces renumbered into F_
   std::map<std::string, Vec3> landmark_rest_;          // landmark positions on the input
@@ -106,6 +111,7 @@ class Stylizer {
   std::vector<float> field_;
   BlendWeights blend_weights_;
   std::vector<Affine> transforms_;
+  std::vector<Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>> residuals_;  // per region
   MatrixX3f out_;
   SolveReport last_solve_;
   UpdateTimings timings_;

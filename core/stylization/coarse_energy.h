@@ -65,10 +65,17 @@ void region_centroid_area(const RegionShape& s, T const* const* x, double eps2, 
 
 // E_style, first term: lambda_d w_ij s_ij n_i . n_j  ==  lambda_d w_ij s_ij (1/2 |n_i + n_j|^2 -
 // 1). Dropping the constant, 1/2 |r|^2 with r = sqrt(lambda_d w_ij s_ij) (n_i + n_j).
+// The paper's term has no minimum short of n_i = -n_j: on a fine abstraction a strong weight runs
+// away (planes open by 17 degrees at lambda_d = 2.3 where a coarser one opens by 4). A
+// stabilizer, lambda_d w_ij s_ij beta (n_i . n_j - c0)^2 with c0 the rest cosine, leaves the
+// slope at rest as it is and bounds the opening: the pair's cosine cannot drop by more than
+// 1 / (2 beta) however strong the weight. A fourth residual sqrt(2 w beta) (n_i . n_j - c0).
 struct DihedralExaggerationResidual {
   RegionShape region_i, region_j;
   const double* weight;  // lambda_d * w_ij * s_ij
   double eps2;
+  const double* rest_cosine = nullptr;  // c0 (null: no stabilizer)
+  double stabilizer = 0.0;              // beta
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
     T ni[3], nj[3];
@@ -76,23 +83,30 @@ struct DihedralExaggerationResidual {
     region_normal(region_j, x, eps2, nj);
     const T s = T(std::sqrt(std::max(0.0, *weight)));
     for (int k = 0; k < 3; ++k) r[k] = s * (ni[k] + nj[k]);
+    const double c0 = rest_cosine ? *rest_cosine : 0.0;
+    r[3] = T(std::sqrt(2.0 * std::max(0.0, *weight) * stabilizer)) *
+           (ni[0] * nj[0] + ni[1] * nj[1] + ni[2] * nj[2] - T(c0));
     return true;
   }
 };
 
 // E_style, second term: lambda_f f_r sum_{v in R_r} (n_r . (c_r - v))^2 over the region's anchors
 // (the solver passes lambda_f / |e_mean|^2 so the term does not depend on the units).
+// Each anchor's distance may carry a quadrature weight q_i (its share of the border length):
+// residual i is sqrt(2 w q_i) n . (c - v_i); no weights means q_i = 1.
 struct PlanarityResidual {
   RegionShape region;
   const double* weight;  // lambda_f * per-region factor
   double eps2;
+  std::vector<double> quadrature = {};  // q_i per anchor, or empty
+  double anchor_weight(size_t i) const { return quadrature.empty() ? 1.0 : quadrature[i]; }
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
     T n[3], c[3], area;
     region_normal(region, x, eps2, n);
     region_centroid_area(region, x, eps2, c, &area);
-    const T s = T(std::sqrt(2.0 * std::max(0.0, *weight)));
     for (size_t i = 0; i < region.anchors.size(); ++i) {
+      const T s = T(std::sqrt(2.0 * std::max(0.0, *weight) * anchor_weight(i)));
       const T* v = x[region.anchors[i]];
       r[i] = s * (n[0] * (c[0] - v[0]) + n[1] * (c[1] - v[1]) + n[2] * (c[2] - v[2]));
     }
@@ -130,14 +144,16 @@ struct EdgeLengthResidual {
   }
 };
 
-// E_vertex: lambda_v / (2 |e_mean|^2) |v - v0|^2.
+// E_vertex: lambda_v q / (2 L^2) |v - v0|^2, with L the length scale (the paper's |e_mean|) and q
+// the anchor's quadrature weight (1 in the paper's form).
 struct VertexResidual {
   double rest[3];
-  double mean_edge;
+  double mean_edge;      // L
   const double* weight;  // lambda_v
+  double quadrature = 1.0;
   template <typename T>
   bool operator()(const T* v, T* r) const {
-    const T s = T(std::sqrt(std::max(0.0, *weight)) / mean_edge);
+    const T s = T(std::sqrt(std::max(0.0, *weight) * quadrature) / mean_edge);
     for (int k = 0; k < 3; ++k) r[k] = s * (v[k] - T(rest[k]));
     return true;
   }

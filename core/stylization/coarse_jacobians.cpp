@@ -86,21 +86,32 @@ bool DihedralExaggerationCost::Evaluate(double const* const* x, double* r, doubl
   RegionGeometry gi, gj;
   gi.evaluate(f_.region_i, x, blocks(), f_.eps2, J != nullptr);
   gj.evaluate(f_.region_j, x, blocks(), f_.eps2, J != nullptr);
-  const double s = std::sqrt(std::max(0.0, *f_.weight));
+  const double w = std::max(0.0, *f_.weight);
+  const double s = std::sqrt(w), t = std::sqrt(2.0 * w * f_.stabilizer);
   const V3 v = s * (gi.n + gj.n);
   r[0] = v[0], r[1] = v[1], r[2] = v[2];
+  r[3] = t * (gi.n.dot(gj.n) - (f_.rest_cosine ? *f_.rest_cosine : 0.0));
   if (J)
     for (int b = 0; b < blocks(); ++b)
-      if (J[b]) store(J[b], M3(s * (gi.dn[size_t(b)] + gj.dn[size_t(b)])));
+      if (J[b]) {
+        store(J[b], M3(s * (gi.dn[size_t(b)] + gj.dn[size_t(b)])));
+        const Eigen::RowVector3d d =
+            t * (gj.n.transpose() * gi.dn[size_t(b)] + gi.n.transpose() * gj.dn[size_t(b)]);
+        for (int k = 0; k < 3; ++k) J[b][9 + k] = d[k];
+      }
   return true;
 }
 
 bool PlanarityCost::Evaluate(double const* const* x, double* r, double** J) const {
   RegionGeometry g;
   g.evaluate(f_.region, x, blocks(), f_.eps2, J != nullptr);
-  const double s = std::sqrt(2.0 * std::max(0.0, *f_.weight));
+  const double w = 2.0 * std::max(0.0, *f_.weight);
   const int m = int(f_.region.anchors.size());
-  for (int i = 0; i < m; ++i) r[i] = s * g.n.dot(g.c - at(x, f_.region.anchors[size_t(i)]));
+  std::vector<double> s(static_cast<size_t>(m));
+  for (int i = 0; i < m; ++i) {
+    s[size_t(i)] = std::sqrt(w * f_.anchor_weight(size_t(i)));
+    r[i] = s[size_t(i)] * g.n.dot(g.c - at(x, f_.region.anchors[size_t(i)]));
+  }
   if (!J) return true;
   for (int b = 0; b < blocks(); ++b) {
     if (!J[b]) continue;
@@ -109,7 +120,7 @@ bool PlanarityCost::Evaluate(double const* const* x, double* r, double** J) cons
       const int a = f_.region.anchors[size_t(i)];
       Eigen::RowVector3d row = (g.c - at(x, a)).transpose() * g.dn[size_t(b)] + common;
       if (a == b) row -= g.n.transpose();
-      for (int k = 0; k < 3; ++k) J[b][3 * i + k] = s * row[k];
+      for (int k = 0; k < 3; ++k) J[b][3 * i + k] = s[size_t(i)] * row[k];
     }
   }
   return true;
@@ -179,6 +190,10 @@ void LanteriCost::transform(const LandmarkTransform& t, double const* const* x, 
     const int r = t.blend.regions[i];
     RegionGeometry g;
     g.evaluate(t.shapes[i], x, blocks(), t.eps2, dq != nullptr);
+    if (t.fits) {
+      fitted_transform(t, i, g, x, q, dq);
+      continue;
+    }
     const BlendedRegionPoint f{(*t.rest_normal)[size_t(r)],
                                t.planarized(r) - (*t.rest_centroid)[size_t(r)], t.blend.weights[i]};
     Jet n[3], c[3], out[3];
@@ -196,6 +211,41 @@ void LanteriCost::transform(const LandmarkTransform& t, double const* const* x, 
     for (int b = 0; b < blocks(); ++b)
       (*dq)[size_t(b)] += d.leftCols<3>() * g.dn[size_t(b)] + d.rightCols<3>() * g.dc[size_t(b)];
   }
+}
+
+void LanteriCost::fitted_transform(const LandmarkTransform& t, size_t i, const RegionGeometry& g,
+                                   double const* const* x, V3& q, std::vector<M3>* dq) const {
+  // q += w T_r(p) with T_r(p) = f(n_r, c_r, s) + sum_a kappa_a a' (PointMotion), s = sum_a
+  // beta_a a': f through autodiff in its 9 inputs, n_r and c_r analytically, the rest linear.
+  const int r = t.blend.regions[i];
+  const double w = t.blend.weights[i];
+  const RegionShape& shape = t.shapes[i];
+  const PointMotion& m = t.motion(i);
+  V3 s = V3::Zero(), k_sum = V3::Zero();
+  for (size_t a = 0; a < m.beta.size(); ++a) {
+    s += m.beta[a] * at(x, shape.anchors[a]);
+    k_sum += m.kappa[a] * at(x, shape.anchors[a]);
+  }
+  using Jet = ceres::Jet<double, 9>;
+  Jet n[3], c[3], sj[3], kj[3], out[3];
+  for (int k = 0; k < 3; ++k) {
+    n[k] = Jet(g.n[k], k);
+    c[k] = Jet(g.c[k], 3 + k);
+    sj[k] = Jet(s[k], 6 + k);
+    kj[k] = Jet(k_sum[k]);
+  }
+  fitted_point((*t.rest_normal)[size_t(r)], m, n, c, sj, kj, out);
+  Eigen::Matrix<double, 3, 9> d;
+  for (int k = 0; k < 3; ++k) {
+    q[k] += w * out[k].a;
+    d.row(k) = w * out[k].v.transpose();
+  }
+  if (!dq) return;
+  for (int b = 0; b < blocks(); ++b)
+    (*dq)[size_t(b)] += d.leftCols<3>() * g.dn[size_t(b)] + d.middleCols<3>(3) * g.dc[size_t(b)];
+  for (size_t a = 0; a < m.beta.size(); ++a)
+    (*dq)[size_t(shape.anchors[a])] +=
+        m.beta[a] * d.rightCols<3>() + w * m.kappa[a] * M3::Identity();
 }
 
 bool LanteriCost::Evaluate(double const* const* x, double* r, double** J) const {

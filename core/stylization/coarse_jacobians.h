@@ -40,7 +40,7 @@ class RegionCost : public ceres::CostFunction {
 class DihedralExaggerationCost final : public RegionCost {
  public:
   DihedralExaggerationCost(DihedralExaggerationResidual f, int blocks)
-      : RegionCost(blocks, 3), f_(std::move(f)) {}
+      : RegionCost(blocks, 4), f_(std::move(f)) {}
   bool Evaluate(double const* const* x, double* r, double** J) const override;
   const DihedralExaggerationResidual& functor() const { return f_; }
 
@@ -95,6 +95,10 @@ class LanteriCost final : public RegionCost {
   // q = T(p) p and, if wanted, dq/dx per block.
   void transform(const LandmarkTransform& t, double const* const* x, Eigen::Vector3d& q,
                  std::vector<Eigen::Matrix3d>* dq) const;
+  // Region i's share of q and dq/dx when the transfer follows the anchors (t.fits).
+  void fitted_transform(const LandmarkTransform& t, size_t i, const RegionGeometry& g,
+                        double const* const* x, Eigen::Vector3d& q,
+                        std::vector<Eigen::Matrix3d>* dq) const;
   LanteriKind kind_;
   LandmarkTransform a_, b_;
   double mean_edge_;

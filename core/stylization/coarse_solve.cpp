@@ -2,10 +2,59 @@
 
 #include <chrono>
 #include <numeric>
+#include <set>
 
 #include "stylization/coarse_jacobians.h"
 
 namespace lanteri {
+namespace {
+// The rows of the 3A coordinates x for the listed anchors.
+std::vector<Vec3> anchor_rows(const std::vector<int>& anchors, const std::vector<double>& x) {
+  std::vector<Vec3> out;
+  for (int a : anchors)
+    out.emplace_back(x[size_t(3 * a)], x[size_t(3 * a + 1)], x[size_t(3 * a + 2)]);
+  return out;
+}
+// The dihedral term lowers n_i . n_j without bound short of n_i = -n_j: across a fold (a
+// nostril, an ear, the lips' inner edge) where the planes already meet at over 90 degrees,
+// exaggerating closes the fold onto itself and flips the dense triangles in it. The weight fades
+// from full at 90 degrees between the normals to zero at 150.
+double fold_guard(const Abstraction& abs, int i, int j) {
+  const double c = abs.plane_normal.row(i).dot(abs.plane_normal.row(j));
+  const double angle = std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
+  return std::clamp((150.0 - angle) / 60.0, 0.0, 1.0);
+}
+
+// A sliver region (a thin strip, a nostril's inside) has a plane its anchors barely fix: the
+// dihedral term spins it and folds the dense mesh around it, and so does a speck of a region (an
+// ear's fold). Its pair weights fade with its compactness 4 pi A / P^2 (1 for a disc) below 0.2
+// and with its area below a fifth of the mean region's.
+}  // namespace
+
+std::vector<double> sliver_guard(const Abstraction& abs) {
+  const auto& g = abs.graph;
+  std::vector<double> perimeter(size_t(g.region_count), 0.0), guard(size_t(g.region_count), 1.0);
+  for (const auto& b : g.borders) {
+    perimeter[size_t(b.region)] += b.length;
+    if (b.other >= 0) perimeter[size_t(b.other)] += b.length;
+  }
+  double mean_area = 0;
+  for (double a : g.region_area) mean_area += a;
+  mean_area /= double(std::max<size_t>(1, g.region_area.size()));
+  for (size_t r = 0; r < guard.size(); ++r) {
+    if (perimeter[r] > 0)
+      guard[r] =
+          std::clamp(4.0 * M_PI * g.region_area[r] / (perimeter[r] * perimeter[r]) / 0.2, 0.0, 1.0);
+    if (mean_area > 0) guard[r] *= std::clamp(g.region_area[r] / (0.2 * mean_area), 0.0, 1.0);
+  }
+  return guard;
+}
+
+double dihedral_gain(double exaggeration) {
+  const double x = std::clamp(exaggeration, 0.0, 0.999 * kDihedralLimit);
+  return kDihedralGain * x / (1.0 - x / kDihedralLimit);
+}
+
 CoarseSolver::CoarseSolver(const Abstraction& abstraction,
                            std::vector<LanteriConstraint> constraints)
     : abs_(abstraction), constraints_(std::move(constraints)) {
@@ -27,8 +76,11 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   double mean_len = 0;
   for (const auto& p : adj) mean_len += p.length;
   if (!adj.empty()) mean_len /= double(adj.size());
+  const std::vector<double> slivers = sliver_guard(abs_);
   for (size_t p = 0; p < adj.size(); ++p)
-    border_length_w_[p] = mean_len > 0 ? adj[p].length / mean_len : 1.0;
+    border_length_w_[p] = (mean_len > 0 ? adj[p].length / mean_len : 1.0) *
+                          fold_guard(abs_, adj[p].i, adj[p].j) *
+                          std::min(slivers[size_t(adj[p].i)], slivers[size_t(adj[p].j)]);
   region_planarity_.assign(size_t(K), 1.0);
   region_mu_.assign(size_t(K), 0.0);
   region_active_.assign(size_t(K), 0);
@@ -42,6 +94,9 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   for (int r = 0; r < K; ++r) plane_of(r, x_, rest_normal_[size_t(r)], rest_centroid_[size_t(r)]);
   w_dihedral_.assign(adj.size(), 0.0);
   w_planarity_.assign(size_t(K), 0.0);
+  quadrature_weights();
+  rest_cosines();
+  fit_rest_anchors();
   build();
   apply_weights(false);
 }
@@ -96,6 +151,77 @@ void CoarseSolver::plane_of(int region, const std::vector<double>& x, Vec3& n, V
   c = Vec3(cc[0], cc[1], cc[2]);
 }
 
+void CoarseSolver::quadrature_weights() {
+  // The paper sums E_vertex (and the planarity and edge terms) over anchors and edges, while
+  // E_style sums over region pairs with weights normalized to a mean of 1: a region's stiffness
+  // then grows with the square of its anchor count, so the same lambda_d moves a finely anchored
+  // abstraction 10x less. Each anchor instead counts by its share of the coarse border length,
+  // in units of L, the mean border length per pair: the regularization sums to ~#pairs whatever
+  // the anchor count, like E_style, and L makes it free of units and mesh resolution.
+  const int A = anchor_count();
+  const int K = abs_.graph.region_count;
+  anchor_length_.assign(size_t(A), 0.0);
+  std::set<std::pair<int, int>> pairs;
+  double total = 0;
+  for (const auto& e : abs_.edges) {
+    const double len = (abs_.anchor_position.row(e.a) - abs_.anchor_position.row(e.b)).norm();
+    anchor_length_[size_t(e.a)] += 0.5 * len;
+    anchor_length_[size_t(e.b)] += 0.5 * len;
+    pairs.insert({std::min(e.region, e.other), std::max(e.region, e.other)});
+    total += len;
+  }
+  length_scale_ = pairs.empty() || !(total > 0) ? mean_edge_ : total / double(pairs.size());
+  // An anchor between two short coarse edges would be held by almost nothing and slide freely
+  // along the flat directions of the energy: each counts at least a quarter of the mean share.
+  const double floor = A ? 0.25 * total / A : 0.0;
+  for (double& l : anchor_length_) l = std::max(l, floor);
+  region_anchor_length_.assign(size_t(K), {});
+  for (int r = 0; r < K; ++r) {
+    std::map<int, double> share;
+    for (const auto& e : abs_.region_loop_edges[size_t(r)]) {
+      const double len = (abs_.anchor_position.row(e[0]) - abs_.anchor_position.row(e[1])).norm();
+      share[e[0]] += 0.5 * len;
+      share[e[1]] += 0.5 * len;
+    }
+    for (int a : abs_.region_anchors[size_t(r)])
+      region_anchor_length_[size_t(r)].push_back(share[a]);
+  }
+}
+
+void CoarseSolver::rest_cosines() {
+  const auto& adj = abs_.graph.adjacency;
+  rest_cosine_.resize(adj.size());
+  for (size_t p = 0; p < adj.size(); ++p)
+    rest_cosine_[p] = rest_normal_[size_t(adj[p].i)].dot(rest_normal_[size_t(adj[p].j)]);
+}
+
+void CoarseSolver::fit_rest_anchors() {
+  ++fits_version_;
+  const int K = abs_.graph.region_count;
+  fits_.assign(size_t(K), AnchorFit{});
+  for (int r = 0; r < K; ++r) {
+    const auto& anchors = abs_.region_anchors[size_t(r)];
+    fits_[size_t(r)] = anchor_fit(anchor_rows(anchors, rest_x_), anchor_rows(anchors, input_x_),
+                                  region_anchor_length_[size_t(r)], rest_normal_[size_t(r)],
+                                  rest_centroid_[size_t(r)]);
+  }
+}
+
+Affine CoarseSolver::region_transform(int r, double mu, const Vec3& plane_n,
+                                      const Vec3& plane_c) const {
+  Vec3 n1, c1;
+  plane_of(r, x_, n1, c1);
+  return fitted_region_transform(fits_[size_t(r)], anchor_rows(abs_.region_anchors[size_t(r)], x_),
+                                 n1, c1, mu, plane_n, plane_c);
+}
+
+MatrixX3d CoarseSolver::region_residuals(int r) const {
+  Vec3 n1, c1;
+  plane_of(r, x_, n1, c1);
+  return anchor_residuals(fits_[size_t(r)], anchor_rows(abs_.region_anchors[size_t(r)], x_), n1,
+                          c1);
+}
+
 void CoarseSolver::build() {
   problem_ = std::make_unique<ceres::Problem>();
   const int K = abs_.graph.region_count;
@@ -108,7 +234,11 @@ void CoarseSolver::build() {
     std::map<int, int> local;
     std::vector<double*> blocks;
     DihedralExaggerationResidual f{shape_for(pair.i, local, blocks),
-                                   shape_for(pair.j, local, blocks), &w_dihedral_[p], eps2_};
+                                   shape_for(pair.j, local, blocks),
+                                   &w_dihedral_[p],
+                                   eps2_,
+                                   &rest_cosine_[p],
+                                   kDihedralStabilizer};
     term_blocks_["dihedral"].push_back(P.AddResidualBlock(
         new DihedralExaggerationCost(std::move(f), int(blocks.size())), nullptr, blocks));
   }
@@ -118,9 +248,12 @@ void CoarseSolver::build() {
     std::vector<double*> blocks;
     RegionShape s = shape_for(r, local, blocks);
     const int nb = int(blocks.size());
+    std::vector<double> quadrature;
+    for (int a : abs_.region_anchors[size_t(r)])
+      quadrature.push_back(anchor_length_[size_t(a)] / length_scale_);
     term_blocks_["planarity"].push_back(P.AddResidualBlock(
-        new PlanarityCost(PlanarityResidual{s, &w_planarity_[size_t(r)], eps2_}, nb), nullptr,
-        blocks));
+        new PlanarityCost(PlanarityResidual{s, &w_planarity_[size_t(r)], eps2_, quadrature}, nb),
+        nullptr, blocks));
     double c[3], rest_area;
     std::vector<const double*> cblocks(blocks.begin(), blocks.end());
     region_centroid_area(s, cblocks.data(), eps2_, c, &rest_area);
@@ -152,8 +285,9 @@ void CoarseSolver::build() {
     }
     auto* cost = new ceres::AutoDiffCostFunction<VertexResidual, 3, 3>(new VertexResidual{
         {input_x_[size_t(3 * a)], input_x_[size_t(3 * a + 1)], input_x_[size_t(3 * a + 2)]},
-        mean_edge_,
-        &w_vertex_});
+        length_scale_,
+        &w_vertex_,
+        anchor_length_[size_t(a)] / length_scale_});
     term_blocks_["vertex"].push_back(P.AddResidualBlock(cost, nullptr, block));
   }
   // Lanteri constraints through T(p).
@@ -165,6 +299,8 @@ void CoarseSolver::build() {
     t.planarize = &region_mu_;
     t.plane_normal = &abs_.plane_normal;
     t.plane_centroid = &abs_.plane_centroid;
+    t.fits = &fits_;
+    t.fits_version = &fits_version_;
     t.eps2 = eps2_;
     t.blend.point = blend.point;
     for (size_t i = 0; i < blend.regions.size(); ++i) {
@@ -172,6 +308,7 @@ void CoarseSolver::build() {
       if (r < 0 || r >= K || !region_active_[size_t(r)]) continue;  // identity
       t.blend.regions.push_back(r);
       t.blend.weights.push_back(blend.weights[i]);
+      t.blend.kappa.push_back(i < blend.kappa.size() ? blend.kappa[i] : std::vector<double>{});
       t.shapes.push_back(shape_for(r, local, blocks));
     }
     return t;
@@ -187,7 +324,7 @@ void CoarseSolver::build() {
     }
     if (blocks.empty()) continue;
     term_blocks_["lanteri"].push_back(P.AddResidualBlock(
-        new LanteriCost(c.kind, ta, tb, mean_edge_, &w_lanteri_, int(blocks.size())), nullptr,
+        new LanteriCost(c.kind, ta, tb, length_scale_, &w_lanteri_, int(blocks.size())), nullptr,
         blocks));
   }
 }
@@ -195,11 +332,12 @@ void CoarseSolver::build() {
 void CoarseSolver::apply_weights(bool rest) {
   const auto& adj = abs_.graph.adjacency;
   for (size_t p = 0; p < adj.size(); ++p)
-    w_dihedral_[p] = rest ? 0.0 : weights_.exaggeration * border_length_w_[p] * border_scale_[p];
+    w_dihedral_[p] =
+        rest ? 0.0 : dihedral_gain(weights_.exaggeration) * border_length_w_[p] * border_scale_[p];
   for (size_t r = 0; r < w_planarity_.size(); ++r)
     // The paper's planarity term is a squared distance, so its weight would depend on the units;
     // dividing by the mean coarse edge length squared (as E_vertex does) makes it scale-free.
-    w_planarity_[r] = weights_.planarity * region_planarity_[r] / (mean_edge_ * mean_edge_);
+    w_planarity_[r] = weights_.planarity * region_planarity_[r] / (length_scale_ * length_scale_);
   w_area_ = weights_.area;
   w_edge_ = weights_.edge;
   w_vertex_ = weights_.vertex;
@@ -231,6 +369,7 @@ void CoarseSolver::set_region_planarity(int region, double factor) {
 void CoarseSolver::set_planarization(const std::vector<double>& mu) {
   if (mu.size() != region_mu_.size())
     throw InputError("internal: one planarization value per region is needed");
+  if (mu != region_mu_) ++fits_version_;
   region_mu_ = mu;
 }
 
@@ -253,8 +392,14 @@ SolveReport CoarseSolver::run(bool rest) {
     // the bounding box on a 30k head) in under half the time.
     options.linear_solver_type = ceres::CGNR;
     options.preconditioner_type = ceres::JACOBI;
+    options.eta = 1e-4;
   }
-  options.max_num_iterations = 100;
+  options.max_num_iterations = 200;
+  // Converge on the cost alone: the gradient and step tolerances are absolute in the mesh's units,
+  // so they would stop a scan in mm earlier than the same scan in m.
+  options.function_tolerance = 1e-9;
+  options.gradient_tolerance = 0.0;
+  options.parameter_tolerance = 0.0;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
@@ -273,6 +418,8 @@ void CoarseSolver::solve_rest() {
   rest_x_ = x_;
   for (size_t r = 0; r < rest_normal_.size(); ++r)
     plane_of(int(r), rest_x_, rest_normal_[r], rest_centroid_[r]);
+  rest_cosines();
+  fit_rest_anchors();
   rest_dirty_ = false;
 }
 
@@ -308,14 +455,21 @@ SolveReport CoarseSolver::solve() {
 std::map<std::string, double> CoarseSolver::evaluate_terms() {
   std::map<std::string, double> terms;
   for (const auto& [name, blocks] : term_blocks_) {
-    double total = 0;
+    double total = 0, stabilizer = 0;
     for (auto id : blocks) {
       double cost = 0;
-      problem_->EvaluateResidualBlock(id, false, &cost, nullptr, nullptr);
+      double r[4];
+      problem_->EvaluateResidualBlock(id, false, &cost, name == "dihedral" ? r : nullptr, nullptr);
+      if (name == "dihedral") {
+        stabilizer += 0.5 * r[3] * r[3];
+        cost -= 0.5 * r[3] * r[3];
+      }
       total += cost;
     }
-    if (name == "dihedral")  // report lambda_d sum w n_i . n_j, the paper's form
+    if (name == "dihedral") {  // report lambda_d sum w n_i . n_j, the paper's form
       for (double w : w_dihedral_) total -= w;
+      terms["stabilizer"] = stabilizer;
+    }
     terms[name] = total;
   }
   return terms;

@@ -24,10 +24,28 @@ struct CoarseWeights {
   double vertex = 60.0;       // lambda_v
   double normal = 1.0;        // lambda_n
   bool lanteri = true;        // Lanteri constraints on/off
-  // Multiplies lambda_v in Eq. 11a-c. The paper's x1 lets the nine measurements drift ~1.6% at
-  // lambda_d = 2.3 on ICT heads; x10 keeps them within 0.5%.
-  double lanteri_weight = 10.0;
+  // Multiplies lambda_v in Eq. 11a-c. With the calibrated exaggeration (dihedral_gain) the
+  // paper's x1 lets the nine measurements drift ~7 % at lambda_d = 2.3 on ICT heads; x40 keeps
+  // them within 1 % (bench/bench_look.py).
+  double lanteri_weight = 40.0;
 };
+
+// The exaggeration slider's calibration: the weight of E_style's dihedral term for a slider
+// value lambda_d, gain * lambda_d / (1 - lambda_d / limit). The solve's response is linear in
+// the weight, while the paper's Figure 7 reads lambda_d = 1 as a pleasing amount and 2.3 as
+// "pushed too far": the curve makes 1 open adjacent planes by ~2 degrees on a head and 2.3 by
+// ~6.5 (measured by bench/bench_look.py), and stays finite up to the slider's end (3).
+constexpr double kDihedralGain = 3.0;
+constexpr double kDihedralLimit = 5.45;
+// beta of the dihedral term's stabilizer (coarse_energy.h): a pair's cosine drops by at most
+// 1 / (2 beta).
+constexpr double kDihedralStabilizer = 1.0;
+double dihedral_gain(double exaggeration);
+
+// Per region, 1 for a region the solve can stylize safely, fading to 0 for a sliver or a speck
+// (compactness 4 pi A / P^2 under 0.2, area under a fifth of the mean): their plane is barely
+// fixed by their anchors, so their pair weights and their anchor correction scale by it.
+std::vector<double> sliver_guard(const Abstraction& abstraction);
 
 // What a solve did: iterations, time, and each term's final value (the paper's E terms).
 struct SolveReport {
@@ -78,12 +96,24 @@ class CoarseSolver {
   std::vector<Vec3> current_normals() const;
   std::vector<Vec3> current_centroids() const;
   double mean_edge_length() const { return mean_edge_; }
+  // L, the length scale of E_vertex, the planarity term and the absolute Lanteri constraints:
+  // the mean coarse border length per pair of regions (see quadrature_weights()).
+  double length_scale() const { return length_scale_; }
+  // T_r for region r (Eq. 3, fitted to its anchors: region_transform.h), from the rest state to
+  // the current solution, after planarizing by mu toward (plane_n, plane_c).
+  Affine region_transform(int r, double mu, const Vec3& plane_n, const Vec3& plane_c) const;
+  // What T_r (at mu = 0) leaves of each of region r's anchors' motion (#region anchors by 3):
+  // the transfer's anchor correction interpolates it.
+  MatrixX3d region_residuals(int r) const;
   int anchor_count() const { return int(x_.size() / 3); }
   // Regions the solve moves (others keep the identity transform).
   bool region_active(int r) const { return region_active_[size_t(r)] != 0; }
   int solved_anchor_count() const;
 
  private:
+  void quadrature_weights();
+  void fit_rest_anchors();
+  void rest_cosines();
   void build();
   void apply_weights(bool rest);
   void solve_rest();
@@ -104,6 +134,14 @@ class CoarseSolver {
   std::vector<double> input_x_, rest_x_, x_;  // 3A anchor coordinates
   std::vector<Vec3> rest_normal_, rest_centroid_;
   double mean_edge_ = 1.0, eps2_ = 0.0;
+  // Quadrature: each anchor's share of the coarse border length (overall, and per region it
+  // touches, in region_anchors order), so the regularization does not grow with the anchor count.
+  double length_scale_ = 1.0;
+  std::vector<double> anchor_length_;
+  std::vector<std::vector<double>> region_anchor_length_;
+  std::vector<AnchorFit> fits_;      // per region, from the rest anchors
+  std::vector<double> rest_cosine_;  // n_i . n_j at rest, per adjacency (the stabilizer's c0)
+  int fits_version_ = 0;             // bumped when fits_ or region_mu_ change
 
   // Weight table read by the residuals (stable addresses).
   std::vector<double> w_dihedral_, w_planarity_;

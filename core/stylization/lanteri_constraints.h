@@ -49,6 +49,8 @@ struct LandmarkBlend {
   Vec3 point = Vec3::Zero();
   std::vector<int> regions;     // region ids
   std::vector<double> weights;  // skinning weights (sum to 1 over regions and outside)
+  // Per region: the transfer's anchor-correction weights at the point (one per region anchor).
+  std::vector<std::vector<double>> kappa;
 };
 
 // T(p) p for a landmark inside a residual: sum_r w_r (R(n0_r, n_r) (T^p_r p - c0_r) + c_r), where
@@ -62,7 +64,29 @@ struct LandmarkTransform {
   const std::vector<double>* planarize = nullptr;
   const MatrixX3d* plane_normal = nullptr;
   const MatrixX3d* plane_centroid = nullptr;
+  // The regions' fitted anchor motions (AnchorFit, indexed by region): T(p) p follows the anchors
+  // as the transfer does (fitted T_r plus the anchor correction at p, blend.kappa). Null: the
+  // paper's T^r_r from (n_r, c_r) alone.
+  const std::vector<AnchorFit>* fits = nullptr;
+  // Bumped by the solver whenever the fits or the planarization change; the point motions are
+  // cached until then (they depend on nothing else). Null: recomputed at every evaluation.
+  const int* fits_version = nullptr;
   double eps2 = 0;
+
+  // Region i's PointMotion at this landmark (needs fits).
+  const PointMotion& motion(size_t i) const {
+    if (!fits_version || *fits_version != cached_version_ || motions_.size() != shapes.size()) {
+      motions_.clear();
+      for (size_t k = 0; k < shapes.size(); ++k)
+        motions_.push_back(
+            point_motion((*fits)[size_t(blend.regions[k])], planarized(blend.regions[k]),
+                         k < blend.kappa.size() ? blend.kappa[k] : std::vector<double>{}));
+      cached_version_ = fits_version ? *fits_version : -1;
+    }
+    return motions_[i];
+  }
+  mutable int cached_version_ = -1;
+  mutable std::vector<PointMotion> motions_;
 
   // The landmark after region r's planarization: p - mu_r n_r (n_r . (p - c_r)).
   Vec3 planarized(int r) const {
@@ -85,8 +109,20 @@ struct LandmarkTransform {
       const Vec3& n0d = (*rest_normal)[size_t(r)];
       const Vec3& c0 = (*rest_centroid)[size_t(r)];
       const T n0[3] = {T(n0d[0]), T(n0d[1]), T(n0d[2])};
-      rotation_between(n0, n, R);
       const Vec3 p = planarized(r);
+      if (fits) {
+        const PointMotion& m = motion(i);
+        T s_sum[3] = {T(0), T(0), T(0)}, k_sum[3] = {T(0), T(0), T(0)}, q[3];
+        for (size_t a = 0; a < m.beta.size(); ++a)
+          for (int k = 0; k < 3; ++k) {
+            s_sum[k] += T(m.beta[a]) * x[shapes[i].anchors[a]][k];
+            k_sum[k] += T(m.kappa[a]) * x[shapes[i].anchors[a]][k];
+          }
+        fitted_point(n0d, m, n, c, s_sum, k_sum, q);
+        for (int k = 0; k < 3; ++k) out[k] += T(blend.weights[i]) * q[k];
+        continue;
+      }
+      rotation_between(n0, n, R);
       const T d[3] = {T(p[0] - c0[0]), T(p[1] - c0[1]), T(p[2] - c0[2])};
       for (int k = 0; k < 3; ++k)
         out[k] += T(blend.weights[i]) *

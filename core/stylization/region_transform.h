@@ -5,6 +5,9 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <vector>
+
+#include "mesh/mesh.h"
 
 namespace lanteri {
 
@@ -53,5 +56,78 @@ struct Affine {
 Affine region_transform(const Eigen::Vector3d& n0, const Eigen::Vector3d& c0,
                         const Eigen::Vector3d& n1, const Eigen::Vector3d& c1, double mu,
                         const Eigen::Vector3d& plane_n, const Eigen::Vector3d& plane_c);
+
+// The motion of a region, fitted to its anchors. The paper's T^r_r (Eq. 4) carries only the
+// change of n_r and c_r; measured on ICT heads, the dense mesh then gets about half of its
+// anchors' coarse motion. Two parts carry the rest:
+//  - the fitted affine map, which adds the anchors' in-plane stretch and shift:
+//      T(x) = c1 + R(n0, n1) (E (M E^T (x - c0) + t) + n0 n0^T (x - c0)),
+//      [M t] = argmin sum_a l_a |M u_a + t - E^T R^T (a' - c1)|^2 + ridge |M - I|^2,
+//    with u_a = E^T (a - c0) (rest anchors a, current a', l_a their share of the region's border
+//    length, E an orthonormal basis of the rest plane); the ridge fixes M where three or
+//    collinear anchors cannot;
+//  - the residuals r_a = x_a + a' - a - T0(x_a) (x_a the scan's anchor, T0 the map at mu = 0),
+//    which the transfer interpolates over the region (transfer/anchor_correction.h): about 60 %
+//    of an anchor's motion is a change of height over its plane that no affine map carries.
+// Both vanish at rest (a' = a): the scan comes back exactly.
+struct AnchorFit {
+  Eigen::Vector3d n0 = Eigen::Vector3d::UnitZ(), c0 = Eigen::Vector3d::Zero();  // rest plane
+  Eigen::Matrix<double, 3, 2> E = Eigen::Matrix<double, 3, 2>::Identity();      // in-plane basis
+  Eigen::Matrix3d Ginv = Eigen::Matrix3d::Identity();  // (sum l_a z_a z_a^T + ridge I2)^-1
+  std::vector<Eigen::Vector3d> z;                      // [u_a; 1] per rest anchor
+  std::vector<double> weight;                          // l_a per anchor
+  double ridge = 0.0;
+  std::vector<Eigen::Vector3d> scan;    // x_a, the scan's anchors
+  std::vector<Eigen::Vector3d> offset;  // x_a - a (scan minus rest)
+};
+
+// The fit's frame from the rest anchors and the scan's, their weights and the rest plane.
+AnchorFit anchor_fit(const std::vector<Eigen::Vector3d>& rest,
+                     const std::vector<Eigen::Vector3d>& scan, const std::vector<double>& weight,
+                     const Eigen::Vector3d& n0, const Eigen::Vector3d& c0);
+
+// T_r = T_fit T^p_r(mu) from the current anchors (`current`, in the fit's order) and plane
+// (n1, c1), planarized by mu toward the full-resolution plane (plane_n, plane_c).
+Affine fitted_region_transform(const AnchorFit& fit, const std::vector<Eigen::Vector3d>& current,
+                               const Eigen::Vector3d& n1, const Eigen::Vector3d& c1, double mu,
+                               const Eigen::Vector3d& plane_n, const Eigen::Vector3d& plane_c);
+
+// The residuals r_a (#anchors by 3, the fit's order) that T_fit at mu = 0 leaves.
+MatrixX3d anchor_residuals(const AnchorFit& fit, const std::vector<Eigen::Vector3d>& current,
+                           const Eigen::Vector3d& n1, const Eigen::Vector3d& c1);
+
+// A point's motion under a region, T_r(p_planar) + sum_a kappa_a r_a, as coefficients linear in
+// the current anchors a' and plane (n1, c1):
+//   q = centre c1 + s - n1 (n1 . s) + R(n0, n1) gamma + height n1 + sum_a kappa_a a' + constant,
+//   s = sum_a beta_a a' - (sum_a beta_a) c1,
+// so the Lanteri residuals can differentiate T(p) p with the transfer's own map.
+struct PointMotion {
+  std::vector<double> beta, kappa;  // one per anchor
+  Eigen::Vector3d gamma = Eigen::Vector3d::Zero(), constant = Eigen::Vector3d::Zero();
+  double height = 0.0, centre = 1.0;
+};
+// kappa: the correction's weights at the point (one per anchor of the fit; empty = none).
+PointMotion point_motion(const AnchorFit& fit, const Eigen::Vector3d& p_planar,
+                         const std::vector<double>& kappa);
+
+// q from a PointMotion, with s_sum = sum_a beta_a a' and k_sum = sum_a kappa_a a'; templated for
+// Ceres.
+template <typename T>
+void fitted_point(const Eigen::Vector3d& n0, const PointMotion& m, const T n1[3], const T c1[3],
+                  const T s_sum[3], const T k_sum[3], T out[3]) {
+  double beta_sum = 0;
+  for (double b : m.beta) beta_sum += b;
+  T s[3];
+  for (int k = 0; k < 3; ++k) s[k] = s_sum[k] - T(beta_sum) * c1[k];
+  const T ns = n1[0] * s[0] + n1[1] * s[1] + n1[2] * s[2];
+  const T a[3] = {T(n0[0]), T(n0[1]), T(n0[2])};
+  T R[9];
+  rotation_between(a, n1, R);
+  const Eigen::Vector3d& g = m.gamma;
+  for (int k = 0; k < 3; ++k)
+    out[k] = T(m.centre) * c1[k] + s[k] - n1[k] * ns +
+             (R[3 * k] * T(g[0]) + R[3 * k + 1] * T(g[1]) + R[3 * k + 2] * T(g[2])) +
+             T(m.height) * n1[k] + k_sum[k] + T(m.constant[k]);
+}
 
 }  // namespace lanteri

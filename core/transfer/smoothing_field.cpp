@@ -1,14 +1,14 @@
 #include "transfer/smoothing_field.h"
 
-#include <Eigen/Sparse>
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <map>
 
+#include "transfer/harmonic.h"
+
 namespace lanteri {
 
-SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
-                               const RegionGraph& graph)
+SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F,
+                               const SurfaceTopology& /*topo*/, const RegionGraph& graph)
     : K_(graph.region_count) {
   const int nV = int(V.rows());
   const int D = K_ + 1;  // domain K is the outside faces
@@ -86,52 +86,21 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const Sur
       for (int v : verts) local[size_t(v)] = -1;
       continue;
     }
-    // Cotangent Laplacian over the domain's faces: L_II phi_I = -L_IB phi_B.
-    std::vector<Eigen::Triplet<double>> ii;
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, nb);
-    std::vector<double> diagonal(size_t(n), 0.0);
     // Dirichlet value of a boundary vertex for border column c: its share among the domain's
     // own borders it lies on.
-    auto boundary_value = [&](int v, int column) {
+    auto boundary_values = [&](int v, Eigen::Ref<Eigen::RowVectorXd> row) {
       const int id = dirichlet_id[size_t(v)];
-      int own = 0, hit = 0;
+      row.setZero();
+      int own = 0;
       for (int b : dirichlet_borders_[size_t(id)])
         if (border_domains_[size_t(b)][0] == d || border_domains_[size_t(b)][1] == d) {
           ++own;
-          hit += b == dom.border_ids[size_t(column)];
+          for (int c = 0; c < nb; ++c) row[c] += b == dom.border_ids[size_t(c)];
         }
-      return own ? double(hit) / double(own) : 0.0;
+      if (own) row /= double(own);
     };
-    for (int f : faces) {
-      for (int k = 0; k < 3; ++k) {
-        const int i = F(f, k), j = F(f, (k + 1) % 3), o = F(f, (k + 2) % 3);
-        const Vec3 a = V.row(i) - V.row(o), b = V.row(j) - V.row(o);
-        const double cross = a.cross(b).norm();
-        if (!(cross > 1e-300)) continue;
-        const double w = std::clamp(0.5 * a.dot(b) / cross, -1e3, 1e3);  // 1/2 cot at o
-        const int li = local[size_t(i)], lj = local[size_t(j)];
-        for (auto [p, q, lp, lq] :
-             {std::array<int, 4>{i, j, li, lj}, std::array<int, 4>{j, i, lj, li}}) {
-          (void)p;
-          if (lp < 0) continue;
-          diagonal[size_t(lp)] += w;
-          if (lq >= 0)
-            ii.emplace_back(lp, lq, -w);
-          else
-            for (int c = 0; c < nb; ++c) rhs(lp, c) += w * boundary_value(q, c);
-        }
-      }
-    }
-    double mean_diag = 0;
-    for (double x : diagonal) mean_diag += std::abs(x);
-    mean_diag = n ? mean_diag / n : 1.0;
-    for (int i = 0; i < n; ++i) ii.emplace_back(i, i, diagonal[size_t(i)] + 1e-9 * mean_diag);
-    Eigen::SparseMatrix<double> L(n, n);
-    L.setFromTriplets(ii.begin(), ii.end());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
-    Eigen::MatrixXd phi = solver.info() == Eigen::Success ? Eigen::MatrixXd(solver.solve(rhs))
-                                                          : Eigen::MatrixXd::Zero(n, nb);
-    phi = phi.unaryExpr([](double x) { return std::isfinite(x) ? std::clamp(x, 0.0, 1.0) : 0.0; });
+    Eigen::MatrixXd phi = harmonic_extension(V, F, faces, local, n, nb, boundary_values);
+    phi = phi.unaryExpr([](double x) { return std::clamp(x, 0.0, 1.0); });
     dom.phi = (phi * 65535.0).array().round().cast<uint16_t>().matrix();
     for (int v : verts) local[size_t(v)] = -1;
   }

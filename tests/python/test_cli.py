@@ -73,7 +73,9 @@ def test_stylize_keeps_vertices_and_faces(tmp_path):
     p = run("stylize", "builtin:head:5", "--labels", tmp_path / "l.json", "--exaggeration", 1.6, "-o", out, "--json")
     s = json.loads(p.stdout)
     assert s["solver"]["iterations"] >= 1 and s["solver"]["converged"]
-    assert set(s["solver"]["terms"]) == {"dihedral", "planarity", "area", "edge", "vertex", "normal", "lanteri"}
+    assert set(s["solver"]["terms"]) == {
+        "dihedral", "stabilizer", "planarity", "area", "edge", "vertex", "normal", "lanteri"
+    }
     assert max(s["lanteri_changes"].values()) < 0.01
     V0, F0, _ = lanteri.builtin_head(5)
     data = out.read_bytes().split(b"end_header\n", 1)[1]

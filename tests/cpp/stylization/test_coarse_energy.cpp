@@ -19,10 +19,13 @@ using namespace test;  // NOLINT: the fixtures are this file's vocabulary
 
 class CoarseEnergy : public ::testing::TestWithParam<unsigned> {};
 
+const double kRestCosine = 0.4;
+
 TEST_P(CoarseEnergy, DihedralExaggerationGradient) {
   const Blocks b(random_configuration(GetParam()));
   auto cost = dynamic_cost(
-      new DihedralExaggerationResidual{region_i(), region_j(), &kWeight, kEps2}, kAnchors, 3);
+      new DihedralExaggerationResidual{region_i(), region_j(), &kWeight, kEps2, &kRestCosine, 2.0},
+      kAnchors, 4);
   expect_gradients_match(*cost, b);
 }
 
@@ -105,6 +108,19 @@ INSTANTIATE_TEST_SUITE_P(Seeds, CoarseEnergy, ::testing::Values(1u, 2u, 3u, 42u,
 // ---------------------------------------------------------------------------------------------
 // Values: 1/2 |r|^2 equals the paper's term.
 
+// The stabilizer adds w beta (n_i . n_j - c0)^2 and nothing at the rest cosine.
+TEST(CoarseEnergyValues, DihedralStabilizerIsQuadraticInTheCosineChange) {
+  const double beta = 3.0;
+  for (double fold : {0.3, 1.2, 2.5}) {
+    const double c0 = std::cos(1.0);
+    DihedralExaggerationResidual f{region_i(), region_j(), &kWeight, kEps2, &c0, beta};
+    auto cost = dynamic_cost(new DihedralExaggerationResidual(f), kAnchors, 4);
+    const auto r = residuals_of(*cost, Blocks(folded(fold)));
+    EXPECT_NEAR(0.5 * r[3] * r[3], kWeight * beta * std::pow(std::cos(fold) - c0, 2), 1e-9)
+        << "fold " << fold;
+  }
+}
+
 TEST(CoarseEnergyValues, DihedralIsWeightTimesOnePlusCosine) {
   for (double fold : {0.0, 0.3, M_PI / 2, 2.0, 3.0}) {
     for (double scale : {1e-3, 1.0, 1e3}) {
@@ -113,7 +129,7 @@ TEST(CoarseEnergyValues, DihedralIsWeightTimesOnePlusCosine) {
       auto cost =
           dynamic_cost(new DihedralExaggerationResidual{region_i(), region_j(), &kWeight,
                                                         kEps2 * scale * scale * scale * scale},
-                       kAnchors, 3);
+                       kAnchors, 4);
       // n_i . n_j = cos(fold): |n_i + n_j|^2 = 2 + 2 cos(fold).
       EXPECT_NEAR(squared_norm(residuals_of(*cost, Blocks(x))), kWeight * (2 + 2 * std::cos(fold)),
                   1e-9)

@@ -78,9 +78,10 @@ class CoarseJacobians : public ::testing::TestWithParam<unsigned> {};
 
 TEST_P(CoarseJacobians, Dihedral) {
   const Blocks b(random_configuration(GetParam()));
-  DihedralExaggerationResidual f{region_i(), region_j(), &kWeight, kEps2};
+  static const double kRestCosine = 0.3;
+  DihedralExaggerationResidual f{region_i(), region_j(), &kWeight, kEps2, &kRestCosine, 4.0};
   DihedralExaggerationCost analytic(f, kAnchors);
-  expect_same(analytic, *dynamic_cost(new DihedralExaggerationResidual(f), kAnchors, 3), b);
+  expect_same(analytic, *dynamic_cost(new DihedralExaggerationResidual(f), kAnchors, 4), b);
 }
 
 TEST_P(CoarseJacobians, Planarity) {

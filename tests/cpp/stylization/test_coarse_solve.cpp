@@ -114,8 +114,9 @@ TEST(CoarseSolve, ExaggerationSharpensDihedralAnglesMonotonically) {
     const double angle = mean_adjacent_angle(a, s.current_normals());
     EXPECT_GT(angle, previous) << "mean dihedral angle must grow with exaggeration";
     previous = angle;
-    // The dihedral term (lambda_d sum w s n_i . n_j) per unit lambda falls as the angles open.
-    const double per_lambda = r.terms.at("dihedral") / lambda;
+    // The dihedral term (sum w s n_i . n_j times the calibrated gain) per unit of gain falls as
+    // the angles open.
+    const double per_lambda = r.terms.at("dihedral") / dihedral_gain(lambda);
     if (lambda > 0.5) {
       EXPECT_LT(per_lambda, previous_dihedral);
     }
@@ -124,8 +125,7 @@ TEST(CoarseSolve, ExaggerationSharpensDihedralAnglesMonotonically) {
   EXPECT_GT(previous, rest);
 }
 
-// At the paper's lambda_v = 60 the anchors barely move on this head (see the report in the
-// commit message); a softer vertex term must let the same exaggeration open the angles far more.
+// A softer vertex term (Stiffness) must let the same exaggeration open the angles more.
 TEST(CoarseSolve, SofterVertexTermLetsExaggerationShow) {
   const Abstraction& a = *head_setup().abstraction;
   auto sharpening = [&](double vertex_weight) {
@@ -142,9 +142,11 @@ TEST(CoarseSolve, SofterVertexTermLetsExaggerationShow) {
     expect_fixed_anchors_unmoved(a, s);
     return mean_adjacent_angle(a, s.current_normals()) - rest;
   };
+  // The dihedral stabilizer bounds how far any pair can open, so a tenth of the stiffness no
+  // longer gives ten times the opening; it must still give clearly more.
   const double stiff = sharpening(60.0), soft = sharpening(6.0);
   EXPECT_GT(stiff, 0.0);
-  EXPECT_GT(soft, 10 * stiff);
+  EXPECT_GT(soft, 1.5 * stiff);
   EXPECT_GT(soft, 0.05) << "radians of mean dihedral angle";
 }
 

@@ -1,0 +1,196 @@
+"""How strongly the look reads: the calibration table of the exaggeration and the transfer figures.
+
+    /usr/bin/python3 bench/bench_look.py             # every head below
+    /usr/bin/python3 bench/bench_look.py --quick     # the 30k heads only
+    /usr/bin/python3 bench/bench_look.py --json out.json
+
+For each test head (ICT-FaceKit samples from ../shared, re-triangulated, with noise; 30k and 375k
+vertices, cm and mm, chord tolerance 0.1 / 0.2 / 0.4) and each exaggeration lambda_d in 0, 1, 2.3,
+2.9, with the Lanteri constraints on and the scan's exact landmarks:
+
+- planes open: mean |change| (degrees) of the angle between adjacent region planes refitted on
+  the dense output (area-weighted normals, paper Eq. 1), against the same on the input;
+- max displacement: largest vertex motion relative to the bounding-box diagonal;
+- Lanteri: the largest relative change of the nine Appendix A measurements;
+- flips: well-shaped triangles (smallest corner >= 5 degrees) whose normal turns by over 90 degrees.
+
+Transfer (at lambda_d = 2.3): for regions over 2 % of the area, the rotation of the refitted dense
+plane over the coarse plane's rotation (area-weighted mean and minimum), and at the anchors the
+error of the output's displacement against the coarse anchors' displacement (median and 90th
+percentile, relative to the coarse displacement, over anchors that move at least a tenth of the
+largest anchor motion).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests" / "python"))
+sys.path.insert(0, str(HERE.parent / "addon"))
+
+import lanteri  # noqa: E402
+import meshgen  # noqa: E402
+
+EXAGGERATIONS = (0.0, 1.0, 2.3, 2.9)
+TARGETS = {  # lambda_d: (planes open degrees, max displacement %, Lanteri %)
+    0.0: ((0, 0), (0, 0), 0),
+    1.0: ((1.5, 2.5), (1.0, 1.5), 0.5),
+    2.3: ((5.0, 8.0), (3.0, 5.0), 1.0),
+    2.9: ((0, 90), (0, 8.0), 1.5),
+}
+
+
+def face_normals_areas(V, F):
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    area = 0.5 * np.linalg.norm(n, axis=1)
+    return n, area
+
+
+def region_planes(V, F, labels, K):
+    """#K unit normals of the area-weighted face normals of each label (Eq. 1)."""
+    n, _ = face_normals_areas(V, F)
+    acc = np.zeros((K, 3))
+    inside = labels >= 0
+    np.add.at(acc, labels[inside], n[inside])
+    return acc / np.maximum(np.linalg.norm(acc, axis=1, keepdims=True), 1e-300)
+
+
+def angle(a, b):
+    return np.degrees(np.arccos(np.clip(np.sum(a * b, axis=-1), -1.0, 1.0)))
+
+
+def well_shaped(V, F, min_degrees=5.0):
+    corners = []
+    for k in range(3):
+        a = V[F[:, (k + 1) % 3]] - V[F[:, k]]
+        b = V[F[:, (k + 2) % 3]] - V[F[:, k]]
+        corners.append(angle(a / np.linalg.norm(a, axis=1, keepdims=True),
+                             b / np.linalg.norm(b, axis=1, keepdims=True)))
+    return np.min(corners, axis=0) >= min_degrees
+
+
+def look_figures(s, V, F, labels, K, P):
+    """The calibration figures of one output P."""
+    pairs = np.asarray(s.abstraction.adjacency)[:, :2]
+    n0 = region_planes(V, F, labels, K)
+    n1 = region_planes(P, F, labels, K)
+    opened = np.abs(angle(n1[pairs[:, 0]], n1[pairs[:, 1]]) - angle(n0[pairs[:, 0]], n0[pairs[:, 1]]))
+    diagonal = meshgen.bounding_box_diagonal(V)
+    fn0, _ = face_normals_areas(V, F)
+    fn1, _ = face_normals_areas(P, F)
+    flipped = (np.sum(fn0 * fn1, axis=1) < 0) & well_shaped(V, F)
+    changes = s.measure_changes(P)
+    return {
+        "planes_open_deg": float(opened.mean()),
+        "max_displacement_pct": float(100 * np.linalg.norm(P - V, axis=1).max() / diagonal),
+        "lanteri_pct": float(100 * max(changes)) if len(changes) else 0.0,
+        "flips": int(np.count_nonzero(flipped)),
+    }
+
+
+def transfer_figures(s, V, F, labels, K, P):
+    """How faithfully the dense output follows the coarse solution (see the module's doc)."""
+    _, area = face_normals_areas(V, F)
+    region_area = np.bincount(labels[labels >= 0], weights=area[labels >= 0], minlength=K)
+    big = region_area > 0.02 * area.sum()
+    coarse = angle(np.asarray(s.region_normals_rest), np.asarray(s.region_normals_current))
+    dense = angle(region_planes(V, F, labels, K), region_planes(P, F, labels, K))
+    moving = big & (coarse > 0.05)
+    ratio = dense[moving] / coarse[moving]
+    anchors = np.asarray(s.abstraction.anchors)
+    coarse_motion = np.asarray(s.anchors_current) - np.asarray(s.anchors_rest)
+    dense_motion = P[anchors] - V[anchors]
+    size = np.linalg.norm(coarse_motion, axis=1)
+    counted = size >= 0.1 * size.max() if size.max() > 0 else np.zeros(len(size), bool)
+    error = np.linalg.norm(dense_motion - coarse_motion, axis=1)[counted] / size[counted]
+    return {
+        "rotation_ratio_mean": float(np.sum(ratio * region_area[moving]) / region_area[moving].sum())
+        if moving.any() else float("nan"),
+        "rotation_ratio_min": float(ratio.min()) if moving.any() else float("nan"),
+        "anchor_error_median": float(np.median(error)) if counted.any() else float("nan"),
+        "anchor_error_p90": float(np.percentile(error, 90)) if counted.any() else float("nan"),
+    }
+
+
+def run_head(name, V, F, landmarks, chord_tolerance, regions=24):
+    labels = lanteri.segment_vsa(V, F, regions=regions, seed=0)
+    s = lanteri.Stylizer(V, F, labels, landmarks, chord_tolerance=chord_tolerance)
+    labels = np.asarray(s.abstraction.labels)
+    K = s.abstraction.region_count
+    rows = {}
+    for lam in EXAGGERATIONS:
+        s.set_params(exaggeration=lam)
+        P = np.array(s.update(), dtype=np.float64)
+        rows[lam] = look_figures(s, V, F, labels, K, P)
+        if lam == 2.3:
+            rows["transfer"] = transfer_figures(s, V, F, labels, K, P)
+    rows["anchors"] = len(s.abstraction.anchors)
+    return rows
+
+
+def heads(quick):
+    yield "30k cm tol0.2", 30000, 1.0, 0.2
+    yield "30k cm tol0.1", 30000, 1.0, 0.1
+    yield "30k cm tol0.4", 30000, 1.0, 0.4
+    yield "30k mm tol0.2", 30000, 10.0, 0.2
+    yield "30k m tol0.2", 30000, 0.01, 0.2
+    if not quick:
+        yield "375k cm tol0.2", 375000, 1.0, 0.2
+
+
+def in_range(value, lo_hi):
+    lo, hi = lo_hi
+    return lo <= value <= hi + 1e-9
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the 30k heads only")
+    parser.add_argument("--seed", type=int, default=0, help="ICT identity")
+    parser.add_argument("--json", help="also write the figures to this file")
+    args = parser.parse_args()
+    try:
+        meshgen.shared_path("data", "ict", "identity_modes.npy")
+    except meshgen.SharedDataMissing as error:
+        print(f"skipped: {error}")
+        return 0
+    results = {}
+    print(f"{'head':16} {'anchors':>7} {'lambda_d':>8} {'open deg':>9} {'max disp %':>10} "
+          f"{'Lanteri %':>9} {'flips':>5}")
+    for name, n, scale, tol in heads(args.quick):
+        V, F, landmarks = meshgen.head_scan(n, seed=args.seed, scale=scale)
+        rows = run_head(name, V, F, landmarks, tol)
+        results[name] = {str(k): v for k, v in rows.items()}
+        for lam in EXAGGERATIONS:
+            r = rows[lam]
+            target = TARGETS[lam]
+            ok = (in_range(r["planes_open_deg"], target[0])
+                  and in_range(r["max_displacement_pct"], target[1])
+                  and r["lanteri_pct"] <= target[2] + 1e-9 and r["flips"] == 0)
+            print(f"{name:16} {rows['anchors']:7d} {lam:8.1f} {r['planes_open_deg']:9.2f} "
+                  f"{r['max_displacement_pct']:10.2f} {r['lanteri_pct']:9.2f} {r['flips']:5d}"
+                  f"  {'ok' if ok or lam == 0 and r['max_displacement_pct'] < 1e-4 else 'OUT'}")
+        t = rows["transfer"]
+        print(f"{'':16} transfer at 2.3: rotation ratio {t['rotation_ratio_mean']:.2f} "
+              f"(min {t['rotation_ratio_min']:.2f}), anchor error median "
+              f"{t['anchor_error_median']:.2f} p90 {t['anchor_error_p90']:.2f}")
+    base = results.get("30k cm tol0.2")
+    if base:
+        for lam in ("1.0", "2.3"):
+            spread = [results[h][lam]["planes_open_deg"] / base[lam]["planes_open_deg"]
+                      for h in results]
+            print(f"spread of 'planes open' at lambda_d {lam} against 30k cm tol0.2: "
+                  f"{min(spread):.2f} .. {max(spread):.2f} (target 0.75 .. 1.25)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

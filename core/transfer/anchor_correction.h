@@ -1,0 +1,70 @@
+// The anchors' non-rigid motion, carried to the full-resolution mesh (transfer, after paper
+// Section 4.3). The fitted region transforms (stylization/region_transform.h) move each region
+// with its plane and its anchors' in-plane motion, but the coarse solve also bends each region's
+// border loop out of its plane: on ICT heads about 60 % of an anchor's motion. Each region r
+// therefore carries a correction C_r, the harmonic interpolation (cotangent Laplace) of its
+// anchors' residuals r_a: linear in arc length along its borders between anchors, harmonic inside,
+// and continued past its borders (harmonic, free at the far edge) over the band its skinning
+// weights reach, so the blend sum_r w_r (T_r(x) + C_r(x)) stays smooth. At an anchor every region
+// around it lands on the coarse position, so the output follows the coarse solution there; at rest
+// the residuals, and C_r, are zero.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "abstraction/abstraction.h"
+#include "transfer/skinning_pyramid.h"
+
+namespace lanteri {
+
+class AnchorCorrection {
+ public:
+  // The band of region r is where the pyramid's widest level gives r a weight (kBandWeight).
+  AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
+                   const Abstraction& abstraction, const SkinningPyramid& pyramid);
+
+  // Region r's correction weights at vertex v (one per each of its `anchors` anchors, in
+  // abstraction.region_anchors[r] order), empty where v is outside r's band.
+  std::vector<double> weights(int v, int r, int anchors) const;
+  // Adds w C_r(v) = w sum_a phi_a(v) r_a to y, for region r's residuals `r3` (#region anchors
+  // by 3, row-major floats).
+  void add(int v, int r, const float* r3, double w, Eigen::Vector3d& y) const {
+    for (uint32_t i = offsets_[size_t(v)]; i < offsets_[size_t(v) + 1]; ++i) {
+      const Entry& e = entries_[i];
+      if (e.region != r) continue;
+      float x = 0, yy = 0, z = 0;
+      for (int k = 0; k < kTerms && e.weight[k]; ++k) {  // largest first: stop at the unused
+        const float p = float(e.weight[k]);
+        const float* a = r3 + 3 * size_t(e.anchor[k]);
+        x += p * a[0], yy += p * a[1], z += p * a[2];
+      }
+      y += (w / 65535.0) * Eigen::Vector3d(x, yy, z);
+      return;
+    }
+  }
+  // The correction keeps each vertex's kTerms largest anchor weights (renormalized): the
+  // harmonic weights fall off fast, and an anchor or a border vertex has one or two.
+  static constexpr int kTerms = 4;
+  // The band stops where the widest level gives the region under 2 %: beyond, w_r C_r is below
+  // 2 % of the correction.
+  static constexpr float kBandWeight = 0.02f;
+  size_t bytes() const;
+
+ private:
+  struct Entry {
+    uint16_t region;
+    uint16_t anchor[kTerms];  // positions in the region's anchor list
+    uint16_t weight[kTerms];  // 16-bit fractions of 1, summing to 65535
+  };
+  struct Row {
+    int vertex = -1;
+    Entry entry;
+  };
+  static std::vector<Row> sparse_rows(const Eigen::MatrixXd& phi, int region);
+  std::vector<uint32_t> offsets_;  // CSR per vertex: the regions whose band holds it
+  std::vector<Entry> entries_;
+};
+
+}  // namespace lanteri
