@@ -32,6 +32,7 @@ usage: lanteri COMMAND [options]
 commands:
   segment   split a mesh into sculptor's planes (VSA) and write the regions
   stylize   exaggerate the planes of a mesh and write the stylized mesh
+  presets   list the built-in looks (`--preset NAME` of stylize); --json for JSON
   help      this text; `lanteri COMMAND --help` documents a command
 
 INPUT is a mesh file (OBJ, PLY, STL, OFF) or `builtin:head[:N]`, a procedural bust the
@@ -71,15 +72,23 @@ options:
                            wide (up to about 2.4 on 30k vertices, 1.3 on 375k)
   --landmarks FILE.json    {"nose_tip": [x, y, z], ...} in mesh coordinates
   --no-lanteri             turn the Lanteri constraints off
+  --preset NAME            a built-in look (`lanteri presets` lists them); flags win
   --params FILE.json       a saved look: every global, per-border and per-region control
-                           (flags given on the command line win)
+                           (flags given on the command line win; not with --preset)
   --save-params FILE.json  write the look used, to re-apply to other scans
   --json                   print one JSON summary on stdout
   -h, --help               this text
 )";
 
+const char* kPresetsHelp = R"(usage: lanteri presets [--json]
+
+Lists the built-in looks with a one-line description; --json prints each whole look (every
+control), in the format of --params / --save-params.
+)";
+
 struct Args {
   std::string command, input, output, labels_in, labels_out, landmarks, params_in, params_out;
+  std::string preset;
   std::string method = "vsa";
   int regions = 24;
   unsigned seed = 0;
@@ -106,7 +115,7 @@ Args parse(int argc, char** argv) {
     a.help = true;
     return a;
   }
-  if (a.command != "segment" && a.command != "stylize")
+  if (a.command != "segment" && a.command != "stylize" && a.command != "presets")
     throw UsageError("unknown command '" + a.command + "'; try `lanteri --help`");
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -132,6 +141,8 @@ Args parse(int argc, char** argv) {
       a.landmarks = value();
     else if (arg == "--params" && a.command == "stylize")
       a.params_in = value();
+    else if (arg == "--preset" && a.command == "stylize")
+      a.preset = value();
     else if (arg == "--save-params" && a.command == "stylize")
       a.params_out = value();
     else if (arg == "--no-lanteri" && a.command == "stylize")
@@ -149,7 +160,9 @@ Args parse(int argc, char** argv) {
     else
       throw UsageError("unexpected argument '" + arg + "'");
   }
-  if (a.help) return a;
+  if (a.help || a.command == "presets") return a;
+  if (!a.preset.empty() && !a.params_in.empty())
+    throw UsageError("--preset and --params both give a look: use one");
   if (a.input.empty()) throw UsageError("no INPUT mesh given");
   if (a.output.empty()) throw UsageError("no output given: add -o OUT.ply");
   if (a.method != "vsa") throw UsageError("--method must be vsa (got '" + a.method + "')");
@@ -276,23 +289,27 @@ int run_segment(const Args& a) {
   return 0;
 }
 
-// Applies a parameters file to the stylizer (globals, then per-border and per-region values).
-void apply_params(const json& j, StyleParams& p) {
-  for (const auto& [key, value] : style_param_values(p)) {
-    (void)value;
-    if (!j.contains(key)) continue;
-    if (!j[key].is_number()) throw InputError("params: \"" + key + "\" must be a number");
-    set_style_param(p, key, j[key].get<double>());
-  }
-  if (j.contains("lanteri")) p.coarse.lanteri = j["lanteri"].get<bool>();
+// The look to stylize with: a preset or a look file, then the flags given on the command line.
+Look look_from_args(const Args& a) {
+  Look look = !a.preset.empty()      ? preset(a.preset)
+              : !a.params_in.empty() ? load_look_file(a.params_in)
+                                     : Look{};
+  for (const auto& [name, value] : a.numbers) set_style_param(look.globals, name, value);
+  if (a.no_lanteri) look.globals.coarse.lanteri = false;
+  if (!a.numbers.empty() || a.no_lanteri) look.description.clear();  // no longer that look
+  validate(look.globals);
+  return look;
 }
 
-json params_json(const StyleParams& p, const json& borders, const json& regions) {
-  json j = style_param_values(p);
-  j["lanteri"] = p.coarse.lanteri;
-  j["borders"] = borders;
-  j["regions"] = regions;
-  return j;
+int run_presets(const Args& a) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (const auto& name : preset_names())
+    if (a.json)
+      j[name] = nlohmann::ordered_json::parse(look_to_json(preset(name)));
+    else
+      std::printf("%-14s %s\n", name.c_str(), preset(name).description.c_str());
+  if (a.json) std::cout << j.dump() << '\n';
+  return 0;
 }
 
 int run_stylize(const Args& a) {
@@ -332,32 +349,12 @@ int run_stylize(const Args& a) {
       landmarks[name] = landmark_from_point(m.V, m.F, name, Vec3(value[0], value[1], value[2]));
     }
   }
-  json params_file = a.params_in.empty() ? json::object() : read_json(a.params_in);
-  StyleParams params;
-  apply_params(params_file, params);
-  if (a.numbers.count("exaggeration")) params.coarse.exaggeration = a.numbers.at("exaggeration");
-  if (a.numbers.count("planarize")) params.planarize = a.numbers.at("planarize");
-  if (a.numbers.count("smoothing")) params.smoothing = a.numbers.at("smoothing");
-  if (a.no_lanteri) params.coarse.lanteri = false;
-  if (params.coarse.exaggeration < 0 || params.coarse.exaggeration >= 3)
-    throw UsageError("--exaggeration must be in [0, 3)");
-  if (params.planarize < 0 || params.planarize > 1)
-    throw UsageError("--planarize must be in [0, 1]");
+  const Look look = look_from_args(a);
 
   t = Clock::now();
   Stylizer stylizer(m.V, m.F, labels, landmarks);
   seconds["setup"] = since(t);
-  stylizer.set_params(params);
-  const json borders = params_file.value("borders", json::array());
-  for (const auto& b : borders) {
-    if (!b.contains("regions") || b["regions"].size() != 2)
-      throw InputError("params: each border needs \"regions\": [i, j]");
-    stylizer.set_border(b["regions"][0].get<int>(), b["regions"][1].get<int>(),
-                        b.value("exaggeration", std::nan("")), b.value("smoothing", std::nan("")));
-  }
-  const json regions = params_file.value("regions", json::array());
-  for (const auto& r : regions)
-    stylizer.set_region(r.at("region").get<int>(), r.value("planarize", std::nan("")));
+  stylizer.apply_look(look);
   t = Clock::now();
   const MatrixX3f& out = stylizer.update();
   seconds["update"] = since(t);
@@ -371,7 +368,7 @@ int run_stylize(const Args& a) {
   if (!a.params_out.empty()) {
     std::ofstream f(a.params_out);
     if (!f) throw InputError("cannot write '" + a.params_out + "'");
-    f << params_json(params, borders, regions).dump(2) << '\n';
+    f << look_to_json(look);
   }
   seconds["write"] = since(t);
   seconds["total"] = since(t_total);
@@ -423,9 +420,11 @@ int main(int argc, char** argv) {
     if (a.help) {
       std::cout << (a.command == "segment"   ? kSegmentHelp
                     : a.command == "stylize" ? kStylizeHelp
+                    : a.command == "presets" ? kPresetsHelp
                                              : kMainHelp);
       return 0;
     }
+    if (a.command == "presets") return run_presets(a);
     return a.command == "segment" ? run_segment(a) : run_stylize(a);
   } catch (const UsageError& e) {
     std::cerr << "lanteri: " << e.what() << '\n';

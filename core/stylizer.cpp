@@ -140,6 +140,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
 }
 
 void Stylizer::set_params(const StyleParams& p) {
+  validate(p);
   const auto& a = params_.coarse;
   const auto& b = p.coarse;
   if (a.exaggeration != b.exaggeration || a.planarity != b.planarity || a.area != b.area ||
@@ -159,17 +160,13 @@ void Stylizer::set_params(const StyleParams& p) {
 }
 
 void Stylizer::set_border(int i, int j, double exaggeration_scale, double smoothing) {
-  if (std::isinf(exaggeration_scale) || std::isinf(smoothing))
-    throw InputError("border values must be finite numbers");
+  validate_border(exaggeration_scale, smoothing);
   const int b = smoothing_->border_index(i, j);
   if (b < 0 && !std::isnan(smoothing))
     throw InputError("regions " + std::to_string(i) + " and " + std::to_string(j) +
                      " do not share a border to smooth");
   if (!std::isnan(exaggeration_scale)) {
-    const auto& adj = abstraction_->graph.adjacency;
-    int pair = -1;
-    for (size_t p = 0; p < adj.size(); ++p)
-      if ((adj[p].i == i && adj[p].j == j) || (adj[p].i == j && adj[p].j == i)) pair = int(p);
+    const int pair = adjacency_pair(i, j);
     if (pair < 0)
       throw InputError("regions " + std::to_string(i) + " and " + std::to_string(j) +
                        " do not share a border");
@@ -186,11 +183,60 @@ void Stylizer::set_border(int i, int j, double exaggeration_scale, double smooth
 }
 
 void Stylizer::set_region(int r, double planarize) {
+  validate_region(planarize);
   if (r < 0 || r >= int(region_planarize_.size()))
     throw InputError("there is no region " + std::to_string(r));
   region_planarize_[size_t(r)] = planarize;
   transforms_dirty_ = true;
   if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) solve_dirty_ = true;
+}
+
+int Stylizer::adjacency_pair(int i, int j) const {
+  const auto& adj = abstraction_->graph.adjacency;
+  for (size_t p = 0; p < adj.size(); ++p)
+    if ((adj[p].i == i && adj[p].j == j) || (adj[p].i == j && adj[p].j == i)) return int(p);
+  return -1;
+}
+
+bool Stylizer::fits(const BorderLook& b) const {
+  return (!b.exaggeration || adjacency_pair(b.i, b.j) >= 0) &&
+         (!b.smoothing || smoothing_->border_index(b.i, b.j) >= 0);
+}
+
+int Stylizer::apply_look(const Look& look, bool skip_missing) {
+  // Check everything before changing anything.
+  validate(look.globals);
+  for (const auto& b : look.borders)
+    validate_border(b.exaggeration.value_or(NAN), b.smoothing.value_or(NAN));
+  for (const auto& r : look.regions) validate_region(r.planarize.value_or(NAN));
+  const int regions = int(region_planarize_.size());
+  int skipped = 0;
+  for (const auto& b : look.borders)
+    if (!fits(b)) {
+      if (!skip_missing)
+        throw InputError("the look sets border " + std::to_string(b.i) + "-" + std::to_string(b.j) +
+                         ", which this mesh's regions do not have");
+      ++skipped;
+    }
+  for (const auto& r : look.regions)
+    if (r.region >= regions) {
+      if (!skip_missing)
+        throw InputError("the look sets region " + std::to_string(r.region) +
+                         ", but this mesh has " + std::to_string(regions) + " regions");
+      ++skipped;
+    }
+  // Borders and regions the look does not list follow the globals again.
+  for (int p = 0; p < int(abstraction_->graph.adjacency.size()); ++p)
+    solver_->set_border_scale(p, 1.0);
+  std::fill(border_smoothing_.begin(), border_smoothing_.end(), NAN);
+  std::fill(region_planarize_.begin(), region_planarize_.end(), NAN);
+  solve_dirty_ = weights_dirty_ = transforms_dirty_ = many_borders_dirty_ = true;
+  set_params(look.globals);
+  for (const auto& b : look.borders)
+    if (fits(b)) set_border(b.i, b.j, b.exaggeration.value_or(NAN), b.smoothing.value_or(NAN));
+  for (const auto& r : look.regions)
+    if (r.region < regions) set_region(r.region, r.planarize.value_or(NAN));
+  return skipped;
 }
 
 std::vector<double> Stylizer::planarization() const {
@@ -344,38 +390,6 @@ size_t Stylizer::bytes() const {
   return pyramid_->bytes() + smoothing_->bytes() + field_.size() * 4 +
          blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 + nV * 12 /*out*/ +
          nV * 12 /*V as float*/;
-}
-
-namespace {
-// One table for both directions, so a new control is named once.
-template <typename Params>
-std::vector<std::pair<const char*, decltype(&std::declval<Params&>().planarize)>> style_fields(
-    Params& p) {
-  return {{"exaggeration", &p.coarse.exaggeration},
-          {"planarity", &p.coarse.planarity},
-          {"area", &p.coarse.area},
-          {"edge", &p.coarse.edge},
-          {"vertex", &p.coarse.vertex},
-          {"normal", &p.coarse.normal},
-          {"lanteri_weight", &p.coarse.lanteri_weight},
-          {"planarize", &p.planarize},
-          {"smoothing", &p.smoothing}};
-}
-}  // namespace
-
-bool set_style_param(StyleParams& p, const std::string& name, double value) {
-  for (auto& [key, field] : style_fields(p))
-    if (name == key) {
-      *field = value;
-      return true;
-    }
-  return false;
-}
-
-std::map<std::string, double> style_param_values(const StyleParams& p) {
-  std::map<std::string, double> out;
-  for (const auto& [key, field] : style_fields(p)) out[key] = *field;
-  return out;
 }
 
 MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "abstraction/abstraction.h"
+#include "look.h"
 #include "stylization/coarse_solve.h"
 #include "stylization/lanteri_constraints.h"
 #include "transfer/skinning_pyramid.h"
@@ -17,20 +18,6 @@
 namespace lanteri {
 
 using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
-// Every control the artist has. Global values; per-border and per-region values live in the
-// Stylizer (set_border / set_region).
-struct StyleParams {
-  CoarseWeights coarse;    // lambda_d (exaggeration), lambda_f, regularization, Lanteri
-  double planarize = 0.0;  // mu in [0, 1]: 1 flattens each region onto its plane
-  double smoothing = 1.0;  // s: blend width across borders, 1 = default (~2% of the head size)
-};
-
-// The global controls by name, as looks (parameter files) and the Python API spell them:
-// exaggeration, planarity, area, edge, vertex, normal, lanteri_weight, planarize, smoothing.
-// Returns false for an unknown name.
-bool set_style_param(StyleParams& p, const std::string& name, double value);
-std::map<std::string, double> style_param_values(const StyleParams& p);
 
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
@@ -44,6 +31,7 @@ class Stylizer {
            const AbstractionOptions& abstraction_options = {},
            const PyramidOptions& pyramid_options = {});
 
+  // Throws InputError (and changes nothing) for a value outside its range (look.h's table).
   void set_params(const StyleParams& p);
   const StyleParams& params() const { return params_; }
   // Per-border controls for regions i, j (j may be kOutside for smoothing): exaggeration scale
@@ -51,6 +39,11 @@ class Stylizer {
   void set_border(int i, int j, double exaggeration_scale, double smoothing);
   // Per-region planarization mu_r (NaN = follow the global value).
   void set_region(int r, double planarize);
+  // Sets every control from a look: globals, then its borders and regions; borders and regions
+  // it does not list go back to following the globals. Everything is checked first, so a look
+  // that does not fit throws InputError and changes nothing. With skip_missing, entries naming
+  // a border or region this mesh lacks (a look from another scan) are skipped and counted.
+  int apply_look(const Look& look, bool skip_missing = false);
 
   // Full-resolution positions in the input's vertex order. The buffer is owned by the Stylizer
   // and rewritten by the next update().
@@ -78,6 +71,8 @@ class Stylizer {
 
  private:
   void refresh_transforms();
+  int adjacency_pair(int i, int j) const;     // index into graph.adjacency, or -1
+  bool fits(const BorderLook& b) const;       // the border exists for each value it sets
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
   void blend();

@@ -85,7 +85,7 @@ TEST(Stylizer, ZeroExaggerationAndPlanarizationIsTheIdentity) {
       EXPECT_LE(t.b.norm(), 1e-9 * bounding_box_diagonal(c.mesh.V));
     }
     // Any smoothing: still the identity.
-    s.set_params(params(0.0, 0.0, 4.0));
+    s.set_params(params(0.0, 0.0, 3.0));
     EXPECT_LE(max_deviation(s.update(), c.mesh.V), 1e-6 * bounding_box_diagonal(c.mesh.V));
   }
 }
@@ -136,7 +136,7 @@ TEST(Stylizer, TransferOnlyChangesDoNotResolve) {
 
   // One border's smoothing: only the two regions beside it are re-evaluated.
   const auto& pair = s.abstraction().graph.adjacency.front();
-  s.set_border(pair.i, pair.j, std::nan(""), 5.0);
+  s.set_border(pair.i, pair.j, std::nan(""), 3.0);
   s.update();
   EXPECT_FALSE(s.last_update_solved());
   EXPECT_EQ(s.last_smoothing_domains(), 2);

@@ -201,7 +201,7 @@ def test_smoothing_changes_the_blend_not_the_planes(builtin_head):
     s.set_params(exaggeration=1.6, smoothing=0.0)
     sharp = np.array(s.update())
     normals = np.array(s.region_normals_current)
-    s.set_params(smoothing=5.0)
+    s.set_params(smoothing=3.0)
     smooth = np.array(s.update())
     assert np.allclose(normals, np.array(s.region_normals_current))
     assert np.abs(sharp - smooth).max() > 1e-4 * np.linalg.norm(V.max(0) - V.min(0))
