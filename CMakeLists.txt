@@ -25,6 +25,7 @@ find_package(Ceres REQUIRED)
 find_package(OpenMesh REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(cli)

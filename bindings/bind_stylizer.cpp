@@ -59,19 +59,9 @@ void bind_stylizer(py::module_& m) {
            py::arg("chord_tolerance") = 0.2, py::arg("default_width") = 0.03, py::arg("levels") = 9)
       .def("set_params",
            [](Stylizer& s, const py::kwargs& kw) {
-             StyleParams p = s.params();
-             for (auto item : kw) {
-               const std::string key = py::str(item.first);
-               if (key == "lanteri") {
-                 p.coarse.lanteri = item.second.cast<bool>();
-                 continue;
-               }
-               const double x = item.second.cast<double>();
-               if (!std::isfinite(x)) throw InputError(key + " must be a finite number");
-               if (!set_style_param(p, key, x)) throw InputError("unknown parameter '" + key + "'");
-             }
-             s.set_params(p);
+             s.set_params(with_globals(s.params(), to_json(kw)));
            })
+      .def("apply_look", &Stylizer::apply_look, py::arg("look"), py::arg("skip_missing") = false)
       .def_property_readonly("params",
                              [](const Stylizer& s) {
                                py::dict d = py::cast(style_param_values(s.params()));

@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "look_json.h"
 #include "mesh/mesh.h"
 
 namespace lanteri::bindings {
@@ -18,5 +19,9 @@ using FRef = Eigen::Ref<const MatrixX3i>;
 void bind_mesh(py::module_& m);
 void bind_regions(py::module_& m);
 void bind_stylizer(py::module_& m);
+void bind_look(py::module_& m);
+
+// A Python value (dict, list, number, bool, str, None, numpy scalar) as JSON, NaN kept as NaN.
+nlohmann::ordered_json to_json(py::handle h);
 
 }  // namespace lanteri::bindings

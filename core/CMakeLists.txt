@@ -2,7 +2,6 @@
 file(READ looks/presets.json PRESETS_JSON)
 configure_file(looks/presets.cpp.in looks/presets.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS looks/presets.json)
-find_package(nlohmann_json 3 REQUIRED)
 
 # The C++ core, one folder per stage of the paper's pipeline:
 #   mesh -> regions -> abstraction -> stylization (coarse solve) -> transfer

@@ -245,7 +245,7 @@ const std::vector<Control>& global_controls() {
 const std::vector<Control>& border_controls() {
   static const std::vector<Control> table = {
       number("exaggeration", "s_ij", "Border Exaggeration",
-             "Scales the exaggeration of this one border: 0 keeps it as scanned, 1 follows the "
+             "Scales the exaggeration of this one border: 0 turns it off, 1 follows the "
              "global value, 2 doubles it (s_ij)",
              1.0, 0, 10),
       number("smoothing", "s", "Border Smoothing",
@@ -357,6 +357,13 @@ json look_json(const Look& look) {
     j["regions"].push_back(e);
   }
   return j;
+}
+
+StyleParams with_globals(StyleParams p, const json& globals) {
+  if (!globals.is_object()) fail("the controls must be an object, got " + describe(globals));
+  check_keys(globals, names_of(global_controls()), "unknown control");
+  read_globals(globals, p);
+  return p;
 }
 
 Look parse_look(const std::string& json_text) {

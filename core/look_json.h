@@ -10,5 +10,7 @@ namespace lanteri {
 
 Look look_from_json(const nlohmann::ordered_json& j);
 nlohmann::ordered_json look_json(const Look& look);
+// `p` with the globals an object names (e.g. keyword arguments): keys, types and ranges checked.
+StyleParams with_globals(StyleParams p, const nlohmann::ordered_json& globals);
 
 }  // namespace lanteri

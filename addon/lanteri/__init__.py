@@ -28,6 +28,15 @@ try:
         save_mesh,
         segment_vsa,
     )
+    from .looks import (  # noqa: F401
+        BORDER_CONTROLS,
+        CONTROLS,
+        REGION_CONTROLS,
+        load_look,
+        preset,
+        preset_names,
+        save_look,
+    )
 
     __all__ = [
         "LANDMARK_NAMES",
@@ -40,6 +49,13 @@ try:
         "load_mesh",
         "save_mesh",
         "segment_vsa",
+        "BORDER_CONTROLS",
+        "CONTROLS",
+        "REGION_CONTROLS",
+        "load_look",
+        "preset",
+        "preset_names",
+        "save_look",
     ]
     CORE_ERROR = None
 except ImportError as error:  # the native core is missing or built for another Python

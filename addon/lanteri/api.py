@@ -11,6 +11,7 @@ from typing import Mapping, Sequence, Union
 import numpy as np
 
 from . import _core
+from .looks import LookSource, _native
 
 InputError = _core.InputError
 LANDMARK_NAMES: tuple = tuple(_core.LANDMARK_NAMES)
@@ -139,13 +140,17 @@ class Stylizer:
                                     float(chord_tolerance), float(default_width), int(levels))
 
     def set_params(self, **params) -> None:
-        """Global controls: exaggeration (lambda_d), planarity (lambda_f), planarize (mu),
-        smoothing (s), lanteri (bool), lanteri_weight, area, edge, vertex, normal."""
-        if "exaggeration" in params and not 0 <= params["exaggeration"] < 3:
-            raise ValueError("exaggeration (lambda_d) must be in [0, 3)")
-        if "planarize" in params and not 0 <= params["planarize"] <= 1:
-            raise ValueError("planarize (mu) must be in [0, 1]")
+        """Global controls by name (``lanteri.CONTROLS``: exaggeration, planarity, area, edge,
+        vertex, normal, lanteri_weight, planarize, smoothing, lanteri); ranges checked there."""
         self._impl.set_params(**params)
+
+    def apply_look(self, look: LookSource, skip_missing: bool = False) -> int:
+        """Sets every control from a look (a dict as ``load_look`` returns, or a file path):
+        globals, per-border and per-region; borders and regions it does not list follow the
+        globals again. Everything is checked first, so a bad look raises and changes nothing.
+        With ``skip_missing``, entries naming a border or region this mesh lacks (a look from
+        another scan) are skipped; returns how many."""
+        return self._impl.apply_look(_native(look), bool(skip_missing))
 
     @property
     def params(self) -> dict:

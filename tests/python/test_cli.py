@@ -116,7 +116,7 @@ def test_per_border_and_region_controls_in_params(tmp_path):
         (["segment", "builtin:head:5", "--regions", "zero", "-o", "/tmp/x.ply"], 2, "needs a number"),
         (["segment", "builtin:head:5", "--regions", "0", "-o", "/tmp/x.ply"], 3, "regions"),
         (["segment", "builtin:head:5", "--method", "magic", "-o", "/tmp/x.ply"], 2, "vsa"),
-        (["stylize", "builtin:head:5", "--exaggeration", "5", "-o", "/tmp/x.ply"], 2, "exaggeration"),
+        (["stylize", "builtin:head:5", "--exaggeration", "5", "-o", "/tmp/x.ply"], 3, "exaggeration"),
         (["stylize", "builtin:head:5", "--bogus", "-o", "/tmp/x.ply"], 2, "unknown option"),
         (["segment", "builtin:head:5", "-o", "/nonexistent-dir/x.ply"], 3, "cannot write"),
     ],

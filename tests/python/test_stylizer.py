@@ -183,7 +183,7 @@ def test_one_border_smoothing_touches_two_regions(builtin_head):
     s.update()
     i, j = s.abstraction.adjacency[0]
     before = np.array(s.smoothing_field)
-    s.set_border(int(i), int(j), smoothing=4.0)
+    s.set_border(int(i), int(j), smoothing=3.0)
     s.update()
     assert s.timings["smoothing_regions"] == 2
     after = np.array(s.smoothing_field)
@@ -233,7 +233,7 @@ def test_bad_parameters_are_refused(builtin_head):
         s.set_params(exaggeration=3.5)
     with pytest.raises(ValueError, match="planarize"):
         s.set_params(planarize=-0.1)
-    with pytest.raises(ValueError, match="unknown parameter"):
+    with pytest.raises(ValueError, match="did you mean \"exaggeration\""):
         s.set_params(exageration=1.0)
     with pytest.raises(ValueError, match="do not share a border"):
         s.set_border(0, 0, exaggeration=2.0)
