@@ -1,0 +1,246 @@
+"""Looks: one table of controls, one format, one validation, shared by the CLI and Python."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lanteri
+from lanteri import looks
+
+ROOT = Path(__file__).resolve().parents[2]
+CLI = ROOT / "build" / "cli" / "lanteri"
+needs_cli = pytest.mark.skipif(not CLI.exists(), reason="build/cli/lanteri is not built")
+GLOBALS = ("exaggeration", "planarity", "area", "edge", "vertex", "normal", "lanteri_weight",
+           "planarize", "smoothing", "lanteri")
+
+
+def cli(*args, code=0):
+    p = subprocess.run([str(CLI), *map(str, args)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == code, f"lanteri {' '.join(map(str, args))} -> {p.returncode}: {p.stderr}"
+    return p
+
+
+@pytest.fixture(scope="module")
+def head(tmp_path_factory):
+    """The built-in head (5 subdivisions), its VSA labels and the labels file the CLI reads."""
+    V, F, landmarks = lanteri.builtin_head(5)
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    path = tmp_path_factory.mktemp("head") / "labels.json"
+    path.write_text(json.dumps({"labels": labels.tolist()}))
+    return V, F, landmarks, labels, path
+
+
+@pytest.fixture(scope="module")
+def head_border(head):
+    V, F, _, labels, _ = head
+    i, j = lanteri.abstract(V, F, labels).adjacency[0][:2]
+    return int(i), int(j)
+
+
+def a_border(stylizer):
+    i, j = stylizer.abstraction.adjacency[0][:2]
+    return int(i), int(j)
+
+
+def test_controls_table():
+    assert tuple(c.name for c in lanteri.CONTROLS) == GLOBALS
+    by_name = {c.name: c for c in lanteri.CONTROLS}
+    assert by_name["vertex"].label == "Stiffness" and by_name["vertex"].min == 0.01
+    assert by_name["exaggeration"].max_open and by_name["exaggeration"].range_text == "[0, 3)"
+    assert by_name["lanteri"].kind == "bool" and by_name["lanteri"].default is True
+    for c in lanteri.CONTROLS + lanteri.BORDER_CONTROLS + lanteri.REGION_CONTROLS:
+        assert c.label and c.tooltip.endswith(f"({c.symbol})"), c
+        assert c.kind == "bool" or c.allows(c.default), c
+    # The defaults are what an empty look and a fresh Stylizer hold.
+    defaults = {c.name: c.default for c in lanteri.CONTROLS}
+    assert {k: v for k, v in lanteri.load_look({}).items() if k in GLOBALS} == defaults
+
+
+def test_stylizer_starts_at_the_table_defaults(head):
+    V, F, _, labels, _ = head
+    s = lanteri.Stylizer(V, F, labels)
+    assert s.params == {c.name: c.default for c in lanteri.CONTROLS}
+
+
+@needs_cli
+def test_a_cli_look_round_trips_through_python(tmp_path, head, head_border):
+    *_, labels_path = head
+    saved = tmp_path / "cli.json"
+    cli("stylize", "builtin:head:4", "--preset", "sculpted", "--exaggeration", 1.7,
+        "-o", tmp_path / "out.ply", "--save-params", saved)
+    on_disk = json.loads(saved.read_text())
+    assert set(GLOBALS) <= set(on_disk)  # planarity, area, edge, normal included
+    assert on_disk["exaggeration"] == 1.7 and on_disk["planarize"] == 0.3
+    look = lanteri.load_look(saved)
+    assert look == on_disk
+    again = tmp_path / "python.json"
+    lanteri.save_look(again, look)
+    assert again.read_text() == saved.read_text()
+    # A look with per-border and per-region values, through the CLI and back.
+    look["vertex"], look["normal"], look["lanteri"] = 30.0, 2.0, False
+    look["borders"] = [{"regions": list(head_border), "exaggeration": 2.5, "smoothing": 0.5}]
+    look["regions"] = [{"region": 2, "planarize": 0.75}]
+    lanteri.save_look(again, look)
+    cli("stylize", "builtin:head:5", "--labels", labels_path, "--params", again,
+        "-o", tmp_path / "out.ply", "--save-params", saved)
+    assert lanteri.load_look(saved) == look
+
+
+@needs_cli
+@pytest.mark.parametrize("name", ["caricature", "planar-study"])
+def test_a_preset_is_the_same_through_the_cli_and_python(tmp_path, head, name):
+    V, F, landmarks, labels, labels_path = head
+    out = tmp_path / "out.ply"
+    cli("stylize", "builtin:head:5", "--labels", labels_path, "--preset", name, "-o", out)
+    from_cli, _ = lanteri.load_mesh(out)
+    s = lanteri.Stylizer(V, F, labels, landmarks)
+    s.apply_look(lanteri.preset(name))
+    from_python = np.array(s.update())
+    assert np.abs(from_python - from_cli).max() <= 1e-6 * np.abs(V).max()
+    assert np.abs(from_python - V).max() > 1e-3 * np.abs(V).max()  # the preset did something
+
+
+def test_a_malformed_look_never_half_applies(head):
+    V, F, _, labels, _ = head
+    s = lanteri.Stylizer(V, F, labels)
+    i, j = a_border(s)
+    s.set_params(exaggeration=1.5, planarize=0.2)
+    s.set_border(i, j, exaggeration=2.0)
+    s.set_region(0, planarize=0.5)
+    before = np.array(s.update())
+    params = s.params
+    bad_looks = [
+        {"exaggeration": 0.5, "borders": [{"regions": [i, j], "exaggeration": 1e300}]},
+        {"exaggeration": 0.5, "borders": [{"regions": [i, j], "exaggeration": -5}]},
+        {"exaggeration": 0.5, "regions": [{"region": 0, "planarize": math.nan}]},
+        {"exaggeration": 0.5, "borders": [{"regions": [0, 0], "exaggeration": 2.0}]},
+        {"exaggeration": 0.5, "regions": [{"region": 999, "planarize": 0.1}]},
+        {"exaggeration": 0.5, "vertex": -1},
+        {"exaggeration": 0.5, "smoothing": "1"},
+        {"planarize": 0.9, "exageration": 0.5},
+    ]
+    for look in bad_looks:
+        with pytest.raises(ValueError):
+            s.apply_look(look)
+        assert s.params == params
+        assert np.array_equal(np.array(s.update()), before), look
+    # A look from another scan can skip what this mesh lacks.
+    assert s.apply_look(bad_looks[3], skip_missing=True) == 1
+    assert s.params["exaggeration"] == 0.5 and s.params["planarize"] == 0.0
+
+
+def test_apply_look_resets_what_it_does_not_list(head):
+    V, F, _, labels, _ = head
+    s = lanteri.Stylizer(V, F, labels)
+    i, j = a_border(s)
+    s.apply_look({"exaggeration": 1.2})
+    plain = np.array(s.update())
+    s.set_border(i, j, exaggeration=3.0, smoothing=0.2)
+    s.set_region(1, planarize=1.0)
+    changed = np.abs(np.array(s.update()) - plain).max()
+    s.apply_look({"exaggeration": 1.2})
+    # Back to the plain look, up to the solver's tolerance (it warm-starts from the last solve).
+    back = np.abs(np.array(s.update()) - plain).max()
+    assert back < 0.05 * changed, (back, changed)
+
+
+def test_error_messages(tmp_path):
+    cases = [
+        ({"exageration": 1}, 'unknown control "exageration": did you mean "exaggeration"?'),
+        ({"exaggeration": 7}, "exaggeration must be in [0, 3), got 7 (Exaggeration slider)"),
+        ({"vertex": -1}, "vertex must be in [0.01, 10000], got -1 (Stiffness slider)"),
+        ({"smoothing": math.inf}, "smoothing must be a finite number, got inf"),
+        ({"exaggeration": math.nan}, "exaggeration must be a finite number, got nan"),
+        ({"exaggeration": "2"}, 'exaggeration must be a number, got the string "2"'),
+        ({"lanteri": 1}, "lanteri must be true or false, got 1"),
+        ({"borders": [{"regions": [0, 1], "exaggeration": 1e300}]},
+         "borders[0].exaggeration must be in [0, 10], got 1e+300 (Border Exaggeration slider)"),
+        ({"borders": [{"regions": [0, 2**32]}]}, "borders[0].regions[1] must be a region id"),
+        ({"regions": [{"region": 0, "planarise": 0.5}]},
+         'regions[0]: unknown key "planarise": did you mean "planarize"?'),
+        ({"exaggeration": np.float64(7)}, "exaggeration must be in [0, 3), got 7"),
+        ({1: 2}, "a look's keys must be strings"),
+        ({"exaggeration": object()}, "a look holds numbers"),
+    ]
+    for look, message in cases:
+        with pytest.raises(lanteri.InputError) as error:
+            lanteri.load_look(look)
+        assert str(error.value).startswith(message), (look, str(error.value))
+        assert isinstance(error.value, ValueError)
+    with pytest.raises(ValueError, match='did you mean "sculpted"'):
+        lanteri.preset("sculpt")
+    with pytest.raises(ValueError, match="cannot open"):
+        lanteri.load_look(tmp_path / "missing.json")
+    (tmp_path / "nan.json").write_text(json.dumps({"exaggeration": math.nan}))
+    with pytest.raises(ValueError, match="nan.json': the look is not valid JSON.*NaN"):
+        lanteri.load_look(tmp_path / "nan.json")
+    with pytest.raises(ValueError, match="a look is a dict or the path"):
+        lanteri.load_look(42)
+    with pytest.raises(ValueError):
+        lanteri.save_look(tmp_path / "bad.json", {"planarize": 2})
+    assert not (tmp_path / "bad.json").exists()
+
+
+def test_set_params_is_checked_by_the_same_table(head):
+    V, F, _, labels, _ = head
+    s = lanteri.Stylizer(V, F, labels)
+    with pytest.raises(ValueError, match=r"vertex must be in \[0.01, 10000\], got -1"):
+        s.set_params(vertex=-1)
+    with pytest.raises(ValueError, match='did you mean "smoothing"'):
+        s.set_params(smoothnig=1)
+    with pytest.raises(ValueError, match="unknown control \"borders\""):
+        s.set_params(borders=[])
+    i, j = a_border(s)
+    with pytest.raises(ValueError, match="border exaggeration must be in"):
+        s.set_border(i, j, exaggeration=1e300)
+    with pytest.raises(ValueError, match="region planarize must be in"):
+        s.set_region(0, planarize=-0.5)
+
+
+def test_presets():
+    names = lanteri.preset_names()
+    assert {"subtle", "sculpted", "caricature", "planar-study"} <= set(names)
+    for name in names:
+        look = lanteri.preset(name)
+        assert look["description"] and "\n" not in look["description"]
+        assert set(GLOBALS) <= set(look)
+        assert lanteri.load_look(look) == look
+
+
+@needs_cli
+def test_cli_presets_and_their_errors(tmp_path):
+    listed = cli("presets").stdout.splitlines()
+    assert [line.split()[0] for line in listed] == lanteri.preset_names()
+    for line, name in zip(listed, lanteri.preset_names()):
+        assert line.endswith(lanteri.preset(name)["description"])
+    assert json.loads(cli("presets", "--json").stdout) == {
+        name: lanteri.preset(name) for name in lanteri.preset_names()}
+    look = tmp_path / "look.json"
+    look.write_text("{}")
+    p = cli("stylize", "builtin:head:4", "--preset", "subtle", "--params", look, "-o",
+            tmp_path / "x.ply", code=2)
+    assert "--preset and --params" in p.stderr
+    p = cli("stylize", "builtin:head:4", "--preset", "sculptd", "-o", tmp_path / "x.ply", code=3)
+    assert p.stderr.strip() == ('lanteri: unknown preset "sculptd": did you mean "sculpted"? '
+                                "(presets: " + ", ".join(lanteri.preset_names()) + ")")
+    look.write_text('{"exaggeration": 1, "borders": [{"regions": [0, 1], "exaggeration": -5}]}')
+    p = cli("stylize", "builtin:head:4", "--params", look, "-o", tmp_path / "x.ply", code=3)
+    assert p.stderr.count("\n") == 1 and "borders[0].exaggeration must be in [0, 10]" in p.stderr
+    # A flag wins over the preset; the rest of the preset stays.
+    cli("stylize", "builtin:head:4", "--preset", "sculpted", "--exaggeration", 0.5,
+        "-o", tmp_path / "x.ply", "--save-params", look)
+    saved = lanteri.load_look(look)
+    assert saved["exaggeration"] == 0.5 and saved["planarize"] == 0.3
+
+
+def test_readme_table_is_the_control_table():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert looks.controls_markdown() in readme, (
+        "README's Parameters table differs from lanteri.CONTROLS; paste "
+        "lanteri.looks.controls_markdown() into it")
