@@ -160,6 +160,8 @@ Args parse(int argc, char** argv) {
     else
       throw UsageError("unexpected argument '" + arg + "'");
   }
+  if (a.command == "presets" && !a.input.empty())
+    throw UsageError("presets takes no INPUT; try `lanteri presets --help`");
   if (a.help || a.command == "presets") return a;
   if (!a.preset.empty() && !a.params_in.empty())
     throw UsageError("--preset and --params both give a look: use one");
@@ -313,6 +315,7 @@ int run_presets(const Args& a) {
 }
 
 int run_stylize(const Args& a) {
+  const Look look = look_from_args(a);  // a bad look fails before any work
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();
@@ -349,7 +352,6 @@ int run_stylize(const Args& a) {
       landmarks[name] = landmark_from_point(m.V, m.F, name, Vec3(value[0], value[1], value[2]));
     }
   }
-  const Look look = look_from_args(a);
 
   t = Clock::now();
   Stylizer stylizer(m.V, m.F, labels, landmarks);

@@ -218,8 +218,9 @@ int Stylizer::apply_look(const Look& look, bool skip_missing) {
                          ", which this mesh's regions do not have");
       ++skipped;
     }
+  auto has_region = [&](const RegionLook& r) { return r.region >= 0 && r.region < regions; };
   for (const auto& r : look.regions)
-    if (r.region >= regions) {
+    if (!has_region(r)) {
       if (!skip_missing)
         throw InputError("the look sets region " + std::to_string(r.region) +
                          ", but this mesh has " + std::to_string(regions) + " regions");
@@ -235,7 +236,7 @@ int Stylizer::apply_look(const Look& look, bool skip_missing) {
   for (const auto& b : look.borders)
     if (fits(b)) set_border(b.i, b.j, b.exaggeration.value_or(NAN), b.smoothing.value_or(NAN));
   for (const auto& r : look.regions)
-    if (r.region < regions) set_region(r.region, r.planarize.value_or(NAN));
+    if (has_region(r)) set_region(r.region, r.planarize.value_or(NAN));
   return skipped;
 }
 

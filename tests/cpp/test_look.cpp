@@ -245,6 +245,10 @@ TEST(Look, StylizerRefusesBadValuesAndNeverHalfApplies) {
   look.borders.pop_back();
   look.regions = {{99, 0.5}};
   EXPECT_NE(error_of([&] { s.apply_look(look); }).find("region 99"), std::string::npos);
+  look.regions = {{1, 0.5}, {-1, 0.5}};
+  look.globals.coarse.exaggeration = 1.0;
+  EXPECT_NE(error_of([&] { s.apply_look(look); }).find("region -1"), std::string::npos);
+  EXPECT_EQ(s.params().coarse.exaggeration, 2.0);
 }
 
 }  // namespace
