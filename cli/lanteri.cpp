@@ -178,8 +178,10 @@ Loaded load_input(const std::string& input) {
     if (input.size() > 12) {
       if (input[12] != ':') throw UsageError("builtin input is builtin:head or builtin:head:N");
       subdivisions = int(parse_number("builtin:head:N", input.substr(13)));
-      if (subdivisions < 4 || subdivisions > 8)
-        throw UsageError("builtin:head:N takes N from 4 to 8");
+      if (subdivisions < kBuiltinHeadMinSubdivisions || subdivisions > kBuiltinHeadMaxSubdivisions)
+        throw UsageError("builtin:head:N takes N from " +
+                         std::to_string(kBuiltinHeadMinSubdivisions) + " to " +
+                         std::to_string(kBuiltinHeadMaxSubdivisions));
     }
     BuiltinHead h = builtin_head(subdivisions);
     l.mesh.V = h.V;

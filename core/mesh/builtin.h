@@ -8,9 +8,15 @@
 
 namespace lanteri {
 
-// A procedural bust: a head-shaped closed surface with brow ridge, eye sockets, nose, cheekbones,
-// lips, chin and ears, cut open at the neck. Face looks along -Y, Z up, units: cm (about 24 cm
-// tall). `subdivisions` of an icosahedron set the resolution: 5 -> ~10k vertices, 6 -> ~40k.
+// The range of `subdivisions` builtin_head accepts (8 -> ~650k vertices).
+constexpr int kBuiltinHeadMinSubdivisions = 3;
+constexpr int kBuiltinHeadMaxSubdivisions = 8;
+
+// A procedural bust: a human head with brow ridge, eye sockets with eyeballs and lids,
+// cheekbones, nose (bridge, tip, wings and nostrils), lips with a mouth line, chin, jaw, ears and
+// a neck cut flat. Face looks along -Y, Z up, units: cm (about 24 cm tall); manifold, one
+// component, open only at the neck, mirror-symmetric in X. `subdivisions` of an icosahedron set
+// the resolution: 5 -> ~10k vertices, 6 -> ~40k. Throws InputError outside the range above.
 struct BuiltinHead {
   MatrixX3d V;
   MatrixX3i F;
