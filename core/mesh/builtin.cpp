@@ -96,11 +96,13 @@ double cranium(const Vec3& p) {
 
 // The mandible: a rounded bar from the chin along the jaw line to the angle and up the ramus.
 double jaw(const Vec3& p) {
-  const Vec3 chin(0, -9.0, -7.0), angle(5.0, -2.4, -5.0), ramus(5.9, -1.8, 0.5);
-  double d = tapered_capsule(p, chin, angle, 0.65, 0.8);
+  const Vec3 chin(0, -9.2, -7.0), side(3.0, -7.5, -6.8), angle(5.0, -2.4, -5.0),
+      ramus(5.9, -1.8, 0.5);
+  double d = tapered_capsule(p, chin, side, 0.85, 0.75);
+  d = smooth_union(d, tapered_capsule(p, side, angle, 0.75, 0.8), 0.2);
   d = smooth_union(d, tapered_capsule(p, angle, ramus, 0.85, 1.0), 1.0);
-  d = smooth_union(d, ellipsoid(p, {0, -10.0, -6.5}, {1.9, 0.9, 1.2}), 0.9);  // chin
-  d = smooth_union(d, ellipsoid(p, {0, -4.5, -4.8}, {5.0, 5.5, 2.8}), 2.0);   // mouth floor
+  d = smooth_union(d, ellipsoid(p, {0, -9.6, -6.6}, {2.7, 1.3, 1.2}), 1.2);  // chin
+  d = smooth_union(d, ellipsoid(p, {0, -4.5, -4.8}, {5.0, 5.5, 2.8}), 2.0);  // mouth floor
   return d;
 }
 
@@ -157,12 +159,12 @@ double nose(const Vec3& p, double d) {
   d = add(d, p, centre, 3.6, 1.5, [&] {  // bridge
     return tapered_capsule(p, {0, -10.0, 3.9}, {0, -12.05, 0.75}, 0.6, 0.85);
   });
-  return add(d, p, centre, 3.6, 0.4, [&] {
+  return add(d, p, centre, 3.6, 0.8, [&] {
     double n = sphere(p, {0, -12.15, 0.35}, 0.9);  // tip
     n = smooth_union(n, ellipsoid(pitch(p - Vec3(0, -10.9, -0.2), 0.5), {1.3, 1.1, 0.75}),
                      0.6);                                                        // base
     n = smooth_union(n, ellipsoid(p, {1.2, -11.0, -0.3}, {0.6, 1.0, 0.6}), 0.7);  // wing
-    n = smooth_subtract(n, ellipsoid(p, {0.55, -11.5, -0.95}, {0.26, 0.42, 0.14}), 0.1);
+    n = smooth_subtract(n, ellipsoid(p, {0.55, -11.5, -0.95}, {0.26, 0.42, 0.14}), 0.2);
     return n;
   });
 }
@@ -177,8 +179,9 @@ double mouth(const Vec3& p, double d) {
   const double lower = ellipsoid(b, {0, -11.0, -3.85}, {2.05, 0.8, 0.55});
   d = smooth_union(d, smooth_union(upper, lower, 0.2), 0.3);
   // The line between the lips: a slot with a rounded floor, shallower towards the corners.
-  const double slot_y = std::clamp(b.y(), -12.6, -11.45), slot_r = 0.09 * (1 - b.x() * b.x() / 5.3);
-  const double slot = std::max(std::hypot(b.y() - slot_y, b.z() + 3.33) - slot_r, p.x() - 2.3);
+  const double slot_y = std::clamp(b.y(), -12.6, -11.45);
+  const double slot_r = 0.12 * (1 - b.x() * b.x() / 4.4);  // closes 2.1 cm out
+  const double slot = std::hypot(b.y() - slot_y, b.z() + 3.33) - slot_r;
   d = smooth_subtract(d, slot, 0.12);
   d = smooth_subtract(d, ellipsoid(p, {0, -11.6, -5.0}, {1.6, 0.5, 0.35}), 0.5);  // under lip
   d = smooth_subtract(d, ellipsoid(p, {0, -12.1, -1.9}, {0.3, 0.3, 0.55}), 0.3);  // philtrum
@@ -322,11 +325,18 @@ double outermost_hit(const Vec3& o, const Vec3& u) {
   return solve_bracket(o, u, t, f, t_out, f_out);
 }
 
-// Whether the solid has no part further out along the ray than t. Only the ears overhang the
-// head enough to need a close look.
+// Round the ears, where the surface overhangs the rays.
+bool near_ear(const Vec3& p) { return std::abs(p.x()) > 5.5 && p.z() > -5.0 && p.z() < 5.5; }
+
+// Beside the nose, where rays graze its sides.
+bool near_nose(const Vec3& p) {
+  return std::abs(p.x()) < 2.5 && p.y() < -9.0 && p.z() > -1.6 && p.z() < 4.5;
+}
+
+// Whether the solid has no part further out along the ray than t. Only round the ears and the
+// nose can a ray cross the surface more than once, so only there is a close look needed.
 bool nothing_beyond(const Vec3& o, const Vec3& u, double t) {
-  const Vec3 p = o + t * u;
-  const int probes = std::abs(p.x()) > 6.0 && p.z() > -4.5 && p.z() < 5.0 ? 8 : 1;
+  const int probes = near_ear(o + t * u) || near_nose(o + t * u) ? 8 : 1;
   for (int k = 1; k <= probes; ++k)
     if (head_distance(o + (t + 2.4 * k / probes) * u) <= 0) return false;
   return true;
@@ -378,6 +388,119 @@ std::vector<Vec3> sample_surface(const Icosphere& s) {
     begin = end;
   }
   return H;
+}
+
+// ---- Evening out the sampling ---------------------------------------------------------------
+// A ray that grazes the surface (the sides of the nose, under the brow) leaves long thin
+// triangles. Those vertices slide towards their neighbours' centroid along the surface and are
+// pulled back onto it, a few times over.
+
+Vec3 surface_gradient(const Vec3& p) {
+  const double h = 1e-3;
+  const Vec3 dx(h, 0, 0), dy(0, h, 0), dz(0, 0, h);
+  return Vec3(head_distance(p + dx) - head_distance(p - dx),
+              head_distance(p + dy) - head_distance(p - dy),
+              head_distance(p + dz) - head_distance(p - dz)) /
+         (2 * h);
+}
+
+// Vertex one-rings of a closed triangle mesh as CSR arrays: for vertex v, each face around it as
+// the pair of its other two vertices in order (so v, next[k], after[k] is the face).
+struct Rings {
+  std::vector<int> offsets, next, after;
+};
+Rings vertex_rings(const std::vector<std::array<int, 3>>& T, size_t n) {
+  std::vector<std::vector<std::array<int, 2>>> ring(n);
+  for (const auto& t : T)
+    for (size_t k = 0; k < 3; ++k) ring[size_t(t[k])].push_back({t[(k + 1) % 3], t[(k + 2) % 3]});
+  Rings r;
+  r.offsets.push_back(0);
+  for (const auto& faces : ring) {
+    for (const auto& [b, c] : faces) r.next.push_back(b), r.after.push_back(c);
+    r.offsets.push_back(int(r.next.size()));
+  }
+  return r;
+}
+
+// Whether moving vertex i to p keeps every face around it facing along `normal` and turning by
+// less than 60 degrees.
+bool keeps_faces_turned(const Rings& rings, const std::vector<Vec3>& H, size_t i, const Vec3& p,
+                        const Vec3& normal) {
+  for (int k = rings.offsets[i]; k < rings.offsets[i + 1]; ++k) {
+    const Vec3 b = H[size_t(rings.next[size_t(k)])], c = H[size_t(rings.after[size_t(k)])];
+    const Vec3 moved = (b - p).cross(c - p).normalized();
+    if (moved.dot(normal) < 0.2 || moved.dot((b - H[i]).cross(c - H[i]).normalized()) < 0.5)
+      return false;
+  }
+  return true;
+}
+
+std::vector<Vec3> vertex_normals(const std::vector<Vec3>& H,
+                                 const std::vector<std::array<int, 3>>& T) {
+  std::vector<Vec3> n(H.size(), Vec3::Zero());
+  for (const auto& t : T) {
+    const Vec3 a = H[size_t(t[0])], b = H[size_t(t[1])], c = H[size_t(t[2])];
+    const Vec3 area_normal = (b - a).cross(c - a);
+    for (int k : t) n[size_t(k)] += area_normal;
+  }
+  for (auto& v : n) v.normalize();
+  return n;
+}
+
+// The vertices (left half and midline) whose ray meets the surface at a glancing angle, and
+// their neighbours two rings out; none near the neck's cut or round the ears, whose backs are
+// left as the rays found them.
+std::vector<int> grazing_vertices(const Icosphere& s, const std::vector<Vec3>& H,
+                                  const Rings& rings) {
+  const std::vector<Vec3> n = vertex_normals(H, s.T);
+  std::vector<char> flag(H.size(), 0);
+  for (size_t i = 0; i < H.size(); ++i) flag[i] = std::abs(n[i].dot(face_weighted(s.P[i]))) < 0.4;
+  for (int ring = 0; ring < 2; ++ring) {
+    std::vector<char> grown = flag;
+    for (size_t i = 0; i < H.size(); ++i)
+      if (flag[i])
+        for (int k = rings.offsets[i]; k < rings.offsets[i + 1]; ++k)
+          grown[size_t(rings.next[size_t(k)])] = 1;
+    flag.swap(grown);
+  }
+  std::vector<int> out;
+  for (size_t i = 0; i < H.size(); ++i)
+    if (flag[i] && s.P[i].x() >= 0 && H[i].z() > kNeckCut + 1.0 && !near_ear(H[i]))
+      out.push_back(int(i));
+  return out;
+}
+
+void even_out_grazing(const Icosphere& s, std::vector<Vec3>& H) {
+  const Rings rings = vertex_rings(s.T, H.size());
+  const std::vector<int> moving = grazing_vertices(s, H, rings);
+  std::vector<Vec3> next(moving.size());
+  for (int iteration = 0; iteration < 6; ++iteration) {
+    for (size_t m = 0; m < moving.size(); ++m) {
+      const size_t i = size_t(moving[m]);
+      Vec3 centroid = Vec3::Zero();
+      double edge = 0;
+      const int begin = rings.offsets[i], end = rings.offsets[i + 1];
+      for (int k = begin; k < end; ++k) {
+        const Vec3& q = H[size_t(rings.next[size_t(k)])];
+        centroid += q;
+        edge = std::max(edge, (q - H[i]).norm());
+      }
+      centroid /= double(end - begin);
+      const Vec3 g = surface_gradient(H[i]);
+      const Vec3 normal = g.normalized();
+      Vec3 p = H[i] + 0.5 * (centroid - H[i] - (centroid - H[i]).dot(normal) * normal);
+      if (s.P[i].x() == 0) p.x() = 0;  // the midline stays on it
+      for (int step = 0; step < 2; ++step) p -= head_distance(p) * g / g.squaredNorm();
+      const bool settled = std::abs(head_distance(p)) < 1e-3 && (p - H[i]).norm() < 0.5 * edge &&
+                           keeps_faces_turned(rings, H, i, p, normal);
+      next[m] = settled ? p : H[i];
+    }
+    for (size_t m = 0; m < moving.size(); ++m) {
+      const size_t i = size_t(moving[m]), j = size_t(s.mirror[i]);
+      H[i] = next[m];
+      H[j] = Vec3(-H[i].x(), H[i].y(), H[i].z());
+    }
+  }
 }
 
 // ---- Opening the neck ----------------------------------------------------------------------
@@ -475,7 +598,9 @@ BuiltinHead builtin_head(int subdivisions) {
                      std::to_string(kBuiltinHeadMaxSubdivisions) + " (got " +
                      std::to_string(subdivisions) + ")");
   const Icosphere sphere = icosphere(subdivisions);
-  BuiltinHead h = open_neck(sample_surface(sphere), sphere.T);
+  std::vector<Vec3> surface = sample_surface(sphere);
+  even_out_grazing(sphere, surface);
+  BuiltinHead h = open_neck(surface, sphere.T);
   place_landmarks(h);
   h.V *= kScale;
   return h;

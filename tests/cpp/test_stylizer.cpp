@@ -102,8 +102,10 @@ TEST(Stylizer, PlanarizeFlattensRegionsMonotonically) {
     }
     EXPECT_LT(rms[1], rms[0]);
     EXPECT_LT(rms[2], rms[1]);
-    // Interior vertices land on their plane; only the blended band at the borders stays off.
-    EXPECT_LT(rms[2], 0.5 * rms[0]) << rms[0] << " -> " << rms[2];
+    // Interior vertices land on their plane; only the blended band at the borders stays off,
+    // and with landmarks the Lanteri distances they hold (the nose and chin resist most).
+    const double flattened = c.landmarks.empty() ? 0.5 : 0.6;
+    EXPECT_LT(rms[2], flattened * rms[0]) << rms[0] << " -> " << rms[2];
     RecordProperty(
         "rms_" + std::to_string(&c - &corpus_cases[0]),
         std::to_string(rms[0]) + " " + std::to_string(rms[1]) + " " + std::to_string(rms[2]));

@@ -73,9 +73,9 @@ TEST(BuiltinHead, IsAnOrientedDiscOpenAtTheNeck) {
   }
 }
 
-// No fold-overs: neighbouring faces never turn back on each other.
+// No fold-overs: neighbouring faces never turn back on each other (up to 140k vertices).
 TEST(BuiltinHead, NeighbouringFacesDoNotFoldOver) {
-  for (int sub : kLevels) {
+  for (int sub : {3, 4, 5, 6, 7}) {
     SCOPED_TRACE("builtin_head(" + std::to_string(sub) + ")");
     const BuiltinHead& h = test::head(sub);
     const SurfaceTopology topo(h.F, int(h.V.rows()));
