@@ -50,6 +50,8 @@ void bind_mesh(py::module_& m) {
         return py::make_tuple(h.V, h.F, h.landmarks);
       },
       py::arg("subdivisions") = 6);
+  m.attr("builtin_head_subdivisions") =
+      py::make_tuple(kBuiltinHeadMinSubdivisions, kBuiltinHeadMaxSubdivisions);
 }
 
 }  // namespace lanteri::bindings

@@ -35,7 +35,7 @@ commands:
   help      this text; `lanteri COMMAND --help` documents a command
 
 INPUT is a mesh file (OBJ, PLY, STL, OFF) or `builtin:head[:N]`, a procedural bust the
-program makes itself (N = icosphere subdivisions, 4..8, default 6: about 40k vertices).
+program makes itself (N = icosphere subdivisions, 3..8, default 6: about 36k vertices).
 Errors exit with 2 (usage), 3 (bad input) or 4 (internal) and one line on stderr.
 )";
 

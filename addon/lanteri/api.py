@@ -86,7 +86,14 @@ def abstract(V, F, labels, chord_tolerance: float = 0.2) -> Abstraction:
 
 
 def builtin_head(subdivisions: int = 6):
-    """A procedural bust the project makes itself: ``(V, F, landmarks)`` (face along -Y, Z up, cm)."""
+    """A procedural bust the project makes itself: ``(V, F, landmarks)`` (face along -Y, Z up, cm).
+
+    ``subdivisions`` (3..8) of an icosahedron set the resolution: 5 -> ~9k vertices, 6 -> ~36k."""
+    low, high = _core.builtin_head_subdivisions
+    if int(subdivisions) != subdivisions or not low <= subdivisions <= high:
+        raise ValueError(
+            f"the built-in head takes subdivisions from {low} to {high} (got {subdivisions!r})"
+        )
     return _core.builtin_head(int(subdivisions))
 
 

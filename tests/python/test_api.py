@@ -111,3 +111,9 @@ def test_degenerate_faces_do_not_make_nans(builtin_head):
     s.set_params(exaggeration=1.6)
     assert np.isfinite(s.update()).all()
     assert any("degenerate" in w for w in s.warnings)
+
+
+@pytest.mark.parametrize("subdivisions", [2, 9, 30, -1, 2.5, 2**40])
+def test_builtin_head_refuses_subdivisions_outside_its_range(subdivisions):
+    with pytest.raises(ValueError, match="from 3 to 8"):
+        lanteri.builtin_head(subdivisions)
