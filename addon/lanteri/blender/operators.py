@@ -74,7 +74,7 @@ class LANTERI_OT_add_head(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     __annotations__ = {
-        "subdivisions": IntProperty(name="Subdivisions", default=5, min=2, max=7),
+        "subdivisions": IntProperty(name="Subdivisions", default=5, min=3, max=7),
     }
 
     @classmethod
