@@ -1,8 +1,9 @@
 // The built-in bust: a signed-distance model of a head, made of anatomical primitives blended with
 // smooth minima, sampled along rays through the vertices of a subdivided icosahedron.
 //
-// Proportions (cm) follow an average adult head: brow, eye-corner, nose, mouth and chin positions
-// match the 68 Multi-PIE landmarks of a neutral morphable head to a few millimetres.
+// Proportions (cm) follow an average adult head: the eye corners, nose and mouth corners sit within
+// about 5 mm of the 68 Multi-PIE landmarks of a neutral morphable head, and its midline profile
+// and widths mostly within 5 mm too (up to 1.5 cm at the crown and the nape), before kScale below.
 #include "mesh/builtin.h"
 
 #include <algorithm>

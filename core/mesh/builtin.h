@@ -16,7 +16,7 @@ constexpr int kBuiltinHeadMaxSubdivisions = 8;
 // cheekbones, nose (bridge, tip, wings and nostrils), lips with a mouth line, chin, jaw, ears and
 // a neck cut flat. Face looks along -Y, Z up, units: cm (about 24 cm tall); manifold, one
 // component, open only at the neck, mirror-symmetric in X. `subdivisions` of an icosahedron set
-// the resolution: 5 -> ~10k vertices, 6 -> ~40k. Throws InputError outside the range above.
+// the resolution: 5 -> ~9k vertices, 6 -> ~36k. Throws InputError outside the range above.
 struct BuiltinHead {
   MatrixX3d V;
   MatrixX3i F;
