@@ -36,7 +36,7 @@ commands:
   help      this text; `lanteri COMMAND --help` documents a command
 
 INPUT is a mesh file (OBJ, PLY, STL, OFF) or `builtin:head[:N]`, a procedural bust the
-program makes itself (N = icosphere subdivisions, 4..8, default 6: about 40k vertices).
+program makes itself (N = icosphere subdivisions, 3..8, default 6: about 36k vertices).
 Errors exit with 2 (usage), 3 (bad input) or 4 (internal) and one line on stderr.
 )";
 
@@ -193,8 +193,10 @@ Loaded load_input(const std::string& input) {
     if (input.size() > 12) {
       if (input[12] != ':') throw UsageError("builtin input is builtin:head or builtin:head:N");
       subdivisions = int(parse_number("builtin:head:N", input.substr(13)));
-      if (subdivisions < 4 || subdivisions > 8)
-        throw UsageError("builtin:head:N takes N from 4 to 8");
+      if (subdivisions < kBuiltinHeadMinSubdivisions || subdivisions > kBuiltinHeadMaxSubdivisions)
+        throw UsageError("builtin:head:N takes N from " +
+                         std::to_string(kBuiltinHeadMinSubdivisions) + " to " +
+                         std::to_string(kBuiltinHeadMaxSubdivisions));
     }
     BuiltinHead h = builtin_head(subdivisions);
     l.mesh.V = h.V;
