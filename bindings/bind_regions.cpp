@@ -1,10 +1,79 @@
 #include "abstraction/abstraction.h"
 #include "bindings.h"
+#include "regions/face_template.h"
+#include "regions/template_fit.h"
 #include "regions/vsa.h"
 
 namespace lanteri::bindings {
 
+void bind_template_fit(py::module_& m) {
+  py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
+
+  py::class_<FoundLandmark>(m, "FoundLandmark")
+      .def_readonly("name", &FoundLandmark::name)
+      .def_readonly("position", &FoundLandmark::position)
+      .def_readonly("face", &FoundLandmark::face)
+      .def_readonly("barycentric", &FoundLandmark::barycentric)
+      .def_readonly("vertex", &FoundLandmark::vertex);
+
+  py::class_<FitQuality>(m, "FitQuality")
+      .def_readonly("rms", &FitQuality::rms)
+      .def_readonly("p95", &FitQuality::p95)
+      .def_readonly("head_height", &FitQuality::head_height)
+      .def_readonly("rms_relative", &FitQuality::rms_relative)
+      .def_readonly("p95_relative", &FitQuality::p95_relative)
+      .def_readonly("coverage", &FitQuality::coverage)
+      .def_readonly("scale", &FitQuality::scale)
+      .def_readonly("warnings", &FitQuality::warnings);
+
+  py::class_<TemplateFitResult>(m, "TemplateFitResult")
+      .def_property_readonly("labels",
+                             [](const TemplateFitResult& r) {
+                               py::array_t<int> out(py::ssize_t(r.labels.size()));
+                               std::copy(r.labels.begin(), r.labels.end(), out.mutable_data());
+                               return out;
+                             })
+      .def_readonly("region_names", &TemplateFitResult::region_names)
+      .def_readonly("landmarks", &TemplateFitResult::landmarks)
+      .def_readonly("fit", &TemplateFitResult::fit)
+      .def_readonly("fitted_template", &TemplateFitResult::fitted_template)
+      .def_readonly("template_faces", &TemplateFitResult::template_faces);
+
+  m.def(
+      "fit_template",
+      [](VRef V, FRef F, const std::string& up, const std::string& forward,
+         const std::map<std::string, Vec3>& landmarks, int iterations, py::object progress) {
+        check_arrays(V, F);
+        TemplateFitOptions o;
+        o.up = parse_axis(up);
+        o.forward = parse_axis(forward);
+        o.landmarks = landmarks;
+        o.iterations = iterations;
+        Progress report;
+        if (!progress.is_none())
+          report = [progress](double fraction, const std::string& stage) {
+            py::gil_scoped_acquire acquire;
+            py::object keep = progress(fraction, stage);
+            return keep.is_none() || keep.cast<bool>();
+          };
+        py::gil_scoped_release release;
+        SurfaceTopology topo(F, int(V.rows()));
+        return fit_face_template(V, F, topo, o, report);
+      },
+      py::arg("V"), py::arg("F"), py::arg("up"), py::arg("forward"), py::arg("landmarks"),
+      py::arg("iterations"), py::arg("progress"));
+
+  m.def("face_template", [] {
+    const FaceTemplate& t = face_template();
+    std::map<std::string, Vec3> landmarks;
+    for (const auto& [name, l] : t.landmarks) landmarks[name] = landmark_position(t.V, t.F, l);
+    return py::make_tuple(t.V, t.F, py::array_t<int>(py::ssize_t(t.labels.size()), t.labels.data()),
+                          t.planes, landmarks);
+  });
+}
+
 void bind_regions(py::module_& m) {
+  bind_template_fit(m);
   m.def(
       "segment_vsa",
       [](VRef V, FRef F, int regions, unsigned seed, int max_iterations) {

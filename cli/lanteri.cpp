@@ -11,6 +11,7 @@
 #include "abstraction/abstraction.h"
 #include "mesh/builtin.h"
 #include "mesh/mesh.h"
+#include "regions/template_fit.h"
 #include "regions/vsa.h"
 #include "stylizer.h"
 
@@ -30,7 +31,7 @@ const char* kMainHelp = R"(lanteri - sculptural stylization of 3D head scans
 usage: lanteri COMMAND [options]
 
 commands:
-  segment   split a mesh into sculptor's planes (VSA) and write the regions
+  segment   split a mesh into sculptor's planes (face template or VSA) and write the regions
   stylize   exaggerate the planes of a mesh and write the stylized mesh
   help      this text; `lanteri COMMAND --help` documents a command
 
@@ -41,16 +42,24 @@ Errors exit with 2 (usage), 3 (bad input) or 4 (internal) and one line on stderr
 
 const char* kSegmentHelp = R"(usage: lanteri segment INPUT -o OUT.ply [options]
 
-Segments INPUT into K regions with Variational Shape Approximation (L2,1 metric) and builds the
-abstracted mesh (anchors on the region borders, each region triangulated in its plane).
+Segments INPUT into sculptor's planes and builds the abstracted mesh (anchors on the region
+borders, each region triangulated in its plane). `--method template` fits the planes-of-the-head
+face template to the scan (32 named planes, the rest of the head outside, and 15 landmarks);
+`--method vsa` cuts any mesh into K regions by geometry (Variational Shape Approximation).
 
 options:
   -o, --output OUT.ply     mesh with a per-face int property `region` (required)
-  --method vsa             segmentation method (only vsa; face templates come later)
-  --regions K              number of regions (default 24, suits a bust)
-  --seed S                 seed for the first VSA seed face (default 0)
+  --method M               template (faces) or vsa (any mesh; the default)
+  --up AXIS                template: the scan's up axis, x y z -x -y -z (default z)
+  --forward AXIS           template: where the face looks (default -y)
+  --landmarks FILE.json    template: {"nose_tip": [x, y, z], ...}; three or more align the
+                           template from them, and each one holds the fit
+  --landmarks-out FILE.json  template: the 15 landmarks found, {"nose_tip": [x, y, z], ...}
+  --regions K              vsa: number of regions (default 24, suits a bust)
+  --seed S                 vsa: seed for the first seed face (default 0)
   --labels-out FILE.json   {"labels", "regions", "anchors", "coarse_triangles", "adjacency"}
-  --json                   print one JSON summary on stdout
+                           (template: also "region_names", "landmarks", "fit")
+  --json                   print one JSON summary on stdout (template: with "landmarks", "fit")
   -h, --help               this text
 )";
 
@@ -62,14 +71,17 @@ its regions, optionally flattens them, and keeps Lanteri's caliper measurements.
 options:
   -o, --output OUT         .ply or .obj (required)
   --labels FILE.json       region labels ({"labels": [...]} as written by segment)
-  --method vsa             segment here instead (default when --labels is absent)
+  --method M               segment here instead: template (the face template; its landmarks
+                           feed the Lanteri constraints) or vsa (default when --labels is absent)
+  --up AXIS, --forward AXIS  template: the scan's axes (default z, -y)
   --regions K              VSA regions (default 24)
   --seed S                 VSA seed (default 0)
   --exaggeration X         lambda_d, dihedral exaggeration, 0 <= X < 3 (default 1.0)
   --planarize MU           mu, flattening of each region toward its plane, 0..1 (default 0)
   --smoothing S            width of the blend across borders: 0 sharp, 1 default, 2 twice as
                            wide (up to about 2.4 on 30k vertices, 1.3 on 375k)
-  --landmarks FILE.json    {"nose_tip": [x, y, z], ...} in mesh coordinates
+  --landmarks FILE.json    {"nose_tip": [x, y, z], ...} in mesh coordinates (with --method
+                           template they also guide the fit; the template finds the others)
   --no-lanteri             turn the Lanteri constraints off
   --params FILE.json       a saved look: every global, per-border and per-region control
                            (flags given on the command line win)
@@ -81,6 +93,7 @@ options:
 struct Args {
   std::string command, input, output, labels_in, labels_out, landmarks, params_in, params_out;
   std::string method = "vsa";
+  std::string up = "z", forward = "-y", landmarks_out;
   int regions = 24;
   unsigned seed = 0;
   bool json = false, help = false, no_lanteri = false;
@@ -128,8 +141,14 @@ Args parse(int argc, char** argv) {
       a.labels_out = value();
     else if (arg == "--labels" && a.command == "stylize")
       a.labels_in = value();
-    else if (arg == "--landmarks" && a.command == "stylize")
+    else if (arg == "--landmarks")
       a.landmarks = value();
+    else if (arg == "--landmarks-out" && a.command == "segment")
+      a.landmarks_out = value();
+    else if (arg == "--up")
+      a.up = value();
+    else if (arg == "--forward")
+      a.forward = value();
     else if (arg == "--params" && a.command == "stylize")
       a.params_in = value();
     else if (arg == "--save-params" && a.command == "stylize")
@@ -152,7 +171,11 @@ Args parse(int argc, char** argv) {
   if (a.help) return a;
   if (a.input.empty()) throw UsageError("no INPUT mesh given");
   if (a.output.empty()) throw UsageError("no output given: add -o OUT.ply");
-  if (a.method != "vsa") throw UsageError("--method must be vsa (got '" + a.method + "')");
+  if (a.method != "vsa" && a.method != "template")
+    throw UsageError("--method must be template or vsa (got '" + a.method + "')");
+  if (a.method != "template" && a.command == "segment" &&
+      !(a.landmarks.empty() && a.landmarks_out.empty()))
+    throw UsageError("--landmarks and --landmarks-out need --method template");
   return a;
 }
 
@@ -209,6 +232,61 @@ std::vector<int> read_labels(const std::string& path, int faces) {
   return labels;
 }
 
+// {"nose_tip": [x, y, z], ...} -> points, names checked.
+std::map<std::string, Vec3> read_landmark_points(const std::string& path) {
+  const json j = read_json(path);
+  if (!j.is_object()) throw InputError("'" + path + "' must map landmark names to [x, y, z]");
+  std::map<std::string, Vec3> out;
+  const auto& known = landmark_names();
+  for (const auto& [name, value] : j.items()) {
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw InputError("unknown landmark '" + name + "' in '" + path + "'");
+    if (!value.is_array() || value.size() != 3 || !value[0].is_number() || !value[1].is_number() ||
+        !value[2].is_number())
+      throw InputError("landmark '" + name + "' must be [x, y, z]");
+    out[name] = Vec3(value[0].get<double>(), value[1].get<double>(), value[2].get<double>());
+  }
+  return out;
+}
+
+// The face template fit, with progress lines on stderr.
+TemplateFitResult run_template(const Args& a, const TriangleMesh& m, const SurfaceTopology& topo) {
+  TemplateFitOptions options;
+  options.up = parse_axis(a.up);
+  options.forward = parse_axis(a.forward);
+  if (!a.landmarks.empty()) options.landmarks = read_landmark_points(a.landmarks);
+  int last = -10;
+  auto progress = [&](double fraction, const std::string& stage) {
+    const int percent = int(100 * fraction);
+    if (percent / 10 != last / 10) std::cerr << "lanteri: " << percent << "% " << stage << '\n';
+    last = percent;
+    return true;
+  };
+  return fit_face_template(m.V, m.F, topo, options, progress);
+}
+
+json landmarks_json(const std::vector<FoundLandmark>& landmarks) {
+  json j = json::object();
+  for (const auto& l : landmarks) j[l.name] = {l.position[0], l.position[1], l.position[2]};
+  return j;
+}
+
+json fit_json(const FitQuality& q) {
+  return {{"rms", q.rms},
+          {"p95", q.p95},
+          {"head_height", q.head_height},
+          {"rms_relative", q.rms_relative},
+          {"p95_relative", q.p95_relative},
+          {"coverage", q.coverage},
+          {"warnings", q.warnings}};
+}
+
+void write_json(const std::string& path, const json& j) {
+  std::ofstream out(path);
+  if (!out) throw InputError("cannot write '" + path + "'");
+  out << j.dump() << '\n';
+}
+
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -226,13 +304,24 @@ int run_segment(const Args& a) {
   const MeshReport report = analyze_mesh(m.V, m.F, topo);
   seconds["topology"] = since(t);
   t = Clock::now();
-  VsaOptions options;
-  options.regions = a.regions;
-  options.seed = a.seed;
-  const VsaResult vsa = segment_vsa(m.V, m.F, topo, options);
-  seconds["vsa"] = since(t);
+  std::vector<int> labels;
+  VsaResult vsa;
+  TemplateFitResult fit;
+  const bool from_template = a.method == "template";
+  if (from_template) {
+    fit = run_template(a, m, topo);
+    labels = fit.labels;
+    seconds["template"] = since(t);
+  } else {
+    VsaOptions options;
+    options.regions = a.regions;
+    options.seed = a.seed;
+    vsa = segment_vsa(m.V, m.F, topo, options);
+    labels = vsa.labels;
+    seconds["vsa"] = since(t);
+  }
   t = Clock::now();
-  const Abstraction abs = build_abstraction(m.V, m.F, topo, vsa.labels);
+  const Abstraction abs = build_abstraction(m.V, m.F, topo, labels);
   seconds["abstraction"] = since(t);
   t = Clock::now();
   save_mesh(a.output, m.V, m.F, &abs.graph.labels);
@@ -249,13 +338,18 @@ int run_segment(const Args& a) {
     j["anchors"] = anchors;
     j["coarse_triangles"] = tris;
     j["adjacency"] = adjacency;
-    std::ofstream out(a.labels_out);
-    if (!out) throw InputError("cannot write '" + a.labels_out + "'");
-    out << j.dump() << '\n';
+    if (from_template) {
+      j["region_names"] = fit.region_names;
+      j["landmarks"] = landmarks_json(fit.landmarks);
+      j["fit"] = fit_json(fit.fit);
+    }
+    write_json(a.labels_out, j);
   }
+  if (!a.landmarks_out.empty()) write_json(a.landmarks_out, landmarks_json(fit.landmarks));
   seconds["write"] = since(t);
   seconds["total"] = since(t_total);
   std::vector<std::string> warnings = report.warnings();
+  warnings.insert(warnings.end(), fit.fit.warnings.begin(), fit.fit.warnings.end());
   warnings.insert(warnings.end(), abs.warnings.begin(), abs.warnings.end());
   if (a.json) {
     json j;
@@ -263,7 +357,14 @@ int run_segment(const Args& a) {
     j["faces"] = m.F.rows();
     j["regions"] = abs.graph.region_count;
     j["anchors"] = abs.anchor_vertex.size();
-    j["vsa_iterations"] = vsa.iterations;
+    if (from_template) {
+      j["method"] = "template";
+      j["landmarks"] = landmarks_json(fit.landmarks);
+      j["fit"] = fit_json(fit.fit);
+    } else {
+      j["method"] = "vsa";
+      j["vsa_iterations"] = vsa.iterations;
+    }
     j["seconds"] = seconds;
     j["warnings"] = warnings;
     std::cout << j.dump() << '\n';
@@ -304,8 +405,16 @@ int run_stylize(const Args& a) {
   seconds["load"] = since(t);
   t = Clock::now();
   std::vector<int> labels;
+  std::vector<FoundLandmark> found;
+  std::vector<std::string> fit_warnings;
   if (!a.labels_in.empty()) {
     labels = read_labels(a.labels_in, int(m.F.rows()));
+  } else if (a.method == "template") {
+    SurfaceTopology topo(m.F, int(m.V.rows()));
+    TemplateFitResult fit = run_template(a, m, topo);
+    labels = fit.labels;
+    found = fit.landmarks;
+    fit_warnings = fit.fit.warnings;
   } else {
     SurfaceTopology topo(m.F, int(m.V.rows()));
     VsaOptions options;
@@ -318,7 +427,11 @@ int run_stylize(const Args& a) {
   std::map<std::string, Landmark> landmarks;
   for (const auto& [name, v] : in.builtin_landmarks)
     landmarks[name] = Landmark{name, v, -1, Vec3::Zero()};
-  if (!a.landmarks.empty()) {
+  if (!found.empty()) {
+    // The template's landmarks (the user's own where given: the fit kept them).
+    landmarks.clear();
+    for (const auto& l : found) landmarks[l.name] = Landmark{l.name, -1, l.face, l.barycentric};
+  } else if (!a.landmarks.empty()) {
     landmarks.clear();
     const json j = read_json(a.landmarks);
     if (!j.is_object())
@@ -391,9 +504,13 @@ int run_stylize(const Args& a) {
                    {"total", solve.total}};
     j["lanteri_changes"] = measures;
     j["seconds"] = seconds;
-    j["warnings"] = stylizer.warnings();
+    std::vector<std::string> warnings = fit_warnings;
+    for (const auto& w : stylizer.warnings()) warnings.push_back(w);
+    j["warnings"] = warnings;
+    if (!found.empty()) j["landmarks"] = landmarks_json(found);
     std::cout << j.dump() << '\n';
   } else {
+    for (const auto& w : fit_warnings) std::cerr << "warning: " << w << '\n';
     for (const auto& w : stylizer.warnings()) std::cerr << "warning: " << w << '\n';
     std::printf("%lld vertices, %d regions, %zu anchors\n", (long long)m.V.rows(),
                 stylizer.abstraction().graph.region_count,

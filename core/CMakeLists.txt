@@ -1,10 +1,26 @@
 # The C++ core, one folder per stage of the paper's pipeline:
 #   mesh -> regions -> abstraction -> stylization (coarse solve) -> transfer
+find_package(nlohmann_json 3 REQUIRED)
+
+# The face template ships as a data file (scripts/make_face_template.py makes it) and is compiled
+# into the library, so the CLI, Python and Blender need no path to find it.
+set(face_template_json ${CMAKE_CURRENT_SOURCE_DIR}/regions/data/face_template.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${face_template_json})
+file(READ ${face_template_json} LANTERI_FACE_TEMPLATE_JSON)
+configure_file(regions/face_template_data.cpp.in
+  ${CMAKE_CURRENT_BINARY_DIR}/face_template_data.cpp @ONLY)
+
 add_library(lanteri_core STATIC
   mesh/mesh.cpp
   mesh/builtin.cpp
+  mesh/landmarks.cpp
+  mesh/spatial.cpp
   regions/region_graph.cpp
   regions/vsa.cpp
+  regions/face_template.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/face_template_data.cpp
+  regions/deformation_graph.cpp
+  regions/template_fit.cpp
   abstraction/abstraction.cpp
   stylization/region_transform.cpp
   stylization/lanteri_constraints.cpp
@@ -17,6 +33,6 @@ add_library(lanteri_core STATIC
 target_include_directories(lanteri_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lanteri_core
   PUBLIC Eigen3::Eigen Ceres::ceres OpenMP::OpenMP_CXX
-  PRIVATE OpenMeshCore CGAL::CGAL)
+  PRIVATE OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json)
 target_compile_options(lanteri_core PRIVATE -Wall -Wextra)
 target_compile_definitions(lanteri_core PUBLIC _USE_MATH_DEFINES)

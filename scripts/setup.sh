@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-dev libcgal-dev
+core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-dev libcgal-dev libnanoflann-dev
       pybind11-dev nlohmann-json3-dev python3-dev python3-numpy libgtest-dev libbenchmark-dev)
 extra=(python3-pytest python3-pyflakes clang-format blender xvfb)
 wanted=("${core[@]}")

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "mesh/mesh.h"
+#include "regions/segmentation.h"
 
 namespace lanteri {
 
@@ -14,8 +15,8 @@ struct VsaOptions {
   int max_iterations = 40;  // Lloyd iterations (stops earlier once the labels settle)
 };
 
-struct VsaResult {
-  std::vector<int> labels;  // #F region per face, 0..K-1, each region one connected patch
+// labels: #F region per face, 0..K-1, each region one connected patch.
+struct VsaResult : Segmentation {
   MatrixX3d proxy_normals;  // #K unit normals of the L2,1 proxies
   double distortion = 0.0;  // sum of area-weighted |n_t - N|^2, relative to total area
   int iterations = 0;

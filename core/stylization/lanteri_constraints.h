@@ -7,30 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "mesh/landmarks.h"
 #include "mesh/mesh.h"
 #include "stylization/coarse_energy.h"
 #include "stylization/region_transform.h"
 
 namespace lanteri {
-
-// Landmark names Lanteri knows. `_l` is the subject's own left (+X when the face looks along -Y
-// with Z up).
-const std::vector<std::string>& landmark_names();
-
-// A named surface point: a vertex, or a face with barycentric coordinates.
-struct Landmark {
-  std::string name;
-  int vertex = -1;
-  int face = -1;
-  Vec3 barycentric = Vec3::Zero();
-};
-
-// Position of a landmark on the mesh V, F.
-Vec3 landmark_position(const MatrixX3d& V, const MatrixX3i& F, const Landmark& l);
-
-// Snaps a point to the closest point on the mesh surface (face + barycentric).
-Landmark landmark_from_point(const MatrixX3d& V, const MatrixX3i& F, const std::string& name,
-                             const Vec3& p);
 
 enum class LanteriKind { Absolute, RelativePosition, RelativeDistance };
 
