@@ -23,6 +23,7 @@ void bind_template_fit(py::module_& m) {
       .def_readonly("rms_relative", &FitQuality::rms_relative)
       .def_readonly("p95_relative", &FitQuality::p95_relative)
       .def_readonly("coverage", &FitQuality::coverage)
+      .def_readonly("bending", &FitQuality::bending)
       .def_readonly("scale", &FitQuality::scale)
       .def_readonly("warnings", &FitQuality::warnings);
 

@@ -278,6 +278,7 @@ json fit_json(const FitQuality& q) {
           {"rms_relative", q.rms_relative},
           {"p95_relative", q.p95_relative},
           {"coverage", q.coverage},
+          {"bending", q.bending},
           {"warnings", q.warnings}};
 }
 

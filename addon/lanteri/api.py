@@ -79,6 +79,48 @@ def segment_vsa(V, F, regions: int = 24, seed: int = 0, max_iterations: int = 40
     return _core.segment_vsa(_vertices(V), _faces(F), int(regions), int(seed), int(max_iterations))
 
 
+FitResult = _core.TemplateFitResult
+Cancelled = _core.Cancelled
+AXES = ("x", "y", "z", "-x", "-y", "-z")
+
+
+def fit_template(V, F, up: str = "z", forward: str = "-y", landmarks=None, progress=None,
+                 iterations: int = 10) -> FitResult:
+    """Segments a head scan into the 32 planes of the head by fitting the face template.
+
+    ``up``/``forward``: the scan's axes (Blender's default: the face looks along -Y, Z up), any
+    unit. ``landmarks``: {name: [x, y, z]} in scan coordinates; three or more align the template
+    from them, and each holds the fit. ``progress(fraction, stage)`` is called as it goes and
+    cancels it (raising ``Cancelled``) by returning False.
+
+    Returns ``labels`` (#F plane per face, -1 outside), ``region_names``, ``landmarks`` (name,
+    position, face, barycentric, vertex), ``fit`` (rms, p95, head_height, *_relative, coverage,
+    warnings), ``fitted_template`` and ``template_faces``.
+    """
+    for name, axis in (("up", up), ("forward", forward)):
+        if str(axis).lower().lstrip("+") not in AXES:
+            raise ValueError(f"{name} must be one of {', '.join(AXES)}, got {axis!r}")
+    points = {}
+    for name, p in (landmarks or {}).items():
+        if name not in LANDMARK_NAMES:
+            raise ValueError(f"unknown landmark {name!r}; known: {', '.join(LANDMARK_NAMES)}")
+        p = np.asarray(p, dtype=float)
+        if p.shape != (3,) or not np.isfinite(p).all():
+            raise ValueError(f"landmark {name!r} must be three finite numbers [x, y, z]")
+        points[name] = p
+    if progress is not None and not callable(progress):
+        raise ValueError("progress must be a function (fraction, stage) -> bool")
+    if int(iterations) != iterations or iterations < 1:
+        raise ValueError(f"iterations must be a positive whole number, got {iterations!r}")
+    return _core.fit_template(_vertices(V), _faces(F), str(up), str(forward), points,
+                              int(iterations), progress)
+
+
+def face_template():
+    """The template itself: ``(V, F, labels, plane_names, landmarks)`` (cm, face along -Y, Z up)."""
+    return _core.face_template()
+
+
 def abstract(V, F, labels, chord_tolerance: float = 0.2) -> Abstraction:
     """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles."""
     F = _faces(F)

@@ -3,8 +3,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <queue>
+#include <tuple>
 
 #include "mesh/spatial.h"
 #include "regions/deformation_graph.h"
@@ -22,6 +24,8 @@ constexpr double kNodeSpacing = 0.065;  // deformation graph nodes
 constexpr double kLabelReach = 0.06;    // scan faces farther than this from the template: outside
 constexpr double kInlier = 0.03;        // a template point "found" the scan within this
 constexpr double kMaxNormalAngleCos = 0.5;  // correspondences within 60 degrees
+constexpr double kMaxBending = 0.08;        // faces bend 3-5% of the head height, the bunny 28%
+constexpr int kScanSamples = 8000;          // scan points that pull the template (scan -> template)
 constexpr int kFitStride = 2;               // every second template vertex is a data point
 constexpr int kStepsPerIteration = 2;       // Levenberg-Marquardt steps per correspondence update
 
@@ -118,12 +122,13 @@ std::vector<char> face_vertices(const FaceTemplate& tpl) {
   return on;
 }
 
-// Share of the template's face vertices that found the scan within kInlier.
-double coverage(const std::vector<Match>& matches, const std::vector<char>& on_face, double H) {
+// Share of the template's face vertices that found the scan within `within`.
+double coverage(const std::vector<Match>& matches, const std::vector<char>& on_face,
+                double within) {
   const double face = double(std::count(on_face.begin(), on_face.end(), 1));
   double found = 0;
   for (const Match& m : matches)
-    if (on_face[size_t(m.sample)] && m.distance < kInlier * H) found += 1;
+    if (on_face[size_t(m.sample)] && m.distance < within) found += 1;
   return found / std::max(1.0, face);
 }
 
@@ -190,8 +195,9 @@ double percentile(std::vector<double> x, double q) {
 }
 
 // Starting similarities from the declared axes and the scan's extent: the width sets the
-// scale, the top of the head, the front and the middle set the translation; a few scales and
-// +-15 degree turns cover the pose error.
+// scale, the top of the head, the front and the middle set the translation. The scan may carry
+// more than a head (shoulders, a crown, hair), so a few smaller scales, lower positions and
+// +-15 degree turns are tried too.
 std::vector<Similarity> initial_guesses(const Scan& scan, const FaceTemplate& tpl,
                                         const Eigen::Matrix3d& R) {
   auto extent = [](const MatrixX3d& P, const Eigen::Matrix3d& Rt) {
@@ -207,22 +213,35 @@ std::vector<Similarity> initial_guesses(const Scan& scan, const FaceTemplate& tp
   const auto es = extent(scan.V, R.transpose());
   const auto et = extent(tpl.V, Eigen::Matrix3d::Identity());
   const double s0 = es[0] / et[0];
-  const Vec3 centre = tpl.V.colwise().mean();
+  double bottom = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < scan.V.rows(); ++i)
+    bottom = std::min(bottom, R.col(2).dot(scan.V.row(i).transpose()));
+  const double height = es[3] - bottom;
   std::vector<Similarity> out;
-  for (double f : {0.8, 1.0, 1.25})
-    for (int turn = 0; turn < 5; ++turn) {
+  for (double f : {0.6, 0.75, 0.9, 1.1})
+    for (double drop = 0; drop <= 0.61 * height; drop += 0.1 * height) {
       Similarity S;
       S.s = s0 * f;
-      const Vec3 t_rot(es[1] - S.s * et[1], es[2] - S.s * et[2], es[3] - S.s * et[3]);
-      Eigen::Matrix3d P = Eigen::Matrix3d::Identity();
-      const double a = 15.0 * M_PI / 180.0;
-      if (turn == 1) P = Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatrix();
-      if (turn == 2) P = Eigen::AngleAxisd(-a, Vec3::UnitZ()).toRotationMatrix();
-      if (turn == 3) P = Eigen::AngleAxisd(a, Vec3::UnitX()).toRotationMatrix();
-      if (turn == 4) P = Eigen::AngleAxisd(-a, Vec3::UnitX()).toRotationMatrix();
-      S.R = R * P;
-      S.t = R * t_rot + S.s * R * (centre - P * centre);
+      S.R = R;
+      S.t = R * Vec3(es[1] - S.s * et[1], es[2] - S.s * et[2], es[3] - S.s * et[3] - drop);
       out.push_back(S);
+    }
+  return out;
+}
+
+// The start turned by +-15 degrees about the template's vertical and lateral axes.
+std::vector<Similarity> turned(const Similarity& S, const FaceTemplate& tpl) {
+  const Vec3 centre = tpl.V.colwise().mean();
+  std::vector<Similarity> out = {S};
+  const double a = 15.0 * M_PI / 180.0;
+  for (int axis = 0; axis < 2; ++axis)
+    for (double sign : {-1.0, 1.0}) {
+      const Eigen::Matrix3d P =
+          Eigen::AngleAxisd(sign * a, axis ? Vec3::UnitX() : Vec3::UnitZ()).toRotationMatrix();
+      Similarity T = S;
+      T.R = S.R * P;
+      T.t = S.t + S.s * S.R * (centre - P * centre);
+      out.push_back(T);
     }
   return out;
 }
@@ -235,11 +254,12 @@ struct Alignment {
 Alignment align(const Scan& scan, const FaceTemplate& tpl, const TemplateFitOptions& options) {
   const RigidSamples N(tpl);
   const double H = tpl.head_height;
+  // A start is scored by the share of the template's face that lies close on the scan: a smooth
+  // surface such as a crown or a shoulder takes the face's outline but not its relief.
   auto score = [&](const Similarity& S) {
-    return coverage(match(scan, S, N.X, N.N, kInlier * H), N.on_face, H);
+    return coverage(match(scan, S, N.X, N.N, kInlier * H), N.on_face, 0.5 * kInlier * H);
   };
   Alignment best;
-  best.coverage = -1;
   if (options.landmarks.size() >= 3) {
     // From the user's landmarks: Umeyama from the template's to theirs.
     Eigen::Matrix3Xd src(3, Eigen::Index(options.landmarks.size())), dst = src;
@@ -253,22 +273,62 @@ Alignment align(const Scan& scan, const FaceTemplate& tpl, const TemplateFitOpti
     best.coverage = score(best.S);
     return best;
   }
+  // Every start a few steps; the three best, each also turned, further; the best to the end.
+  std::vector<std::pair<double, Similarity>> starts;
   for (const Similarity& guess :
        initial_guesses(scan, tpl, axes_rotation(options.up, options.forward))) {
     const Similarity S =
-        refine_similarity(scan, tpl, N, guess, 8, kRigidReach, kRigidReachFinal * 2);
-    const double c = score(S);
-    if (c > best.coverage) best = {S, c};
+        refine_similarity(scan, tpl, N, guess, 4, kRigidReach, kRigidReachFinal * 3);
+    starts.push_back({score(S), S});
   }
-  best.S = refine_similarity(scan, tpl, N, best.S, 15, kRigidReachFinal * 2, kRigidReachFinal);
+  std::sort(starts.begin(), starts.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  best.coverage = -1;
+  for (size_t k = 0; k < std::min<size_t>(3, starts.size()); ++k)
+    for (const Similarity& start : turned(starts[k].second, tpl)) {
+      const Similarity S =
+          refine_similarity(scan, tpl, N, start, 8, kRigidReachFinal * 3, kRigidReachFinal);
+      const double c = score(S);
+      if (c > best.coverage) best = {S, c};
+    }
+  best.S = refine_similarity(scan, tpl, N, best.S, 10, kRigidReachFinal * 2, kRigidReachFinal);
   best.coverage = score(best.S);
   return best;
+}
+
+// Scan -> template correspondences: scan points pull the closest template point of the face, so
+// the template also covers the scan's relief (lips, nose wings) instead of sliding past it.
+// Returns (template vertex, scan point, scan normal), template frame.
+std::vector<std::tuple<int, Vec3, Vec3>> scan_pulls(const Scan& scan, const Similarity& S,
+                                                    const MatrixX3d& X, const MatrixX3d& N,
+                                                    const std::vector<char>& on_face,
+                                                    double reach) {
+  const PointIndex index(X);
+  const Eigen::Index stride = std::max<Eigen::Index>(1, scan.V.rows() / kScanSamples);
+  const Eigen::Index n = (scan.V.rows() + stride - 1) / stride;
+  std::vector<std::tuple<int, Vec3, Vec3>> all(size_t(n), {-1, Vec3::Zero(), Vec3::Zero()});
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index v = i * stride;
+    if (scan.near_boundary[size_t(v)]) continue;
+    const Vec3 q = S.to_template(scan.V.row(v));
+    const Vec3 normal = S.R.transpose() * scan.normals.row(v).transpose();
+    double d2 = 0;
+    const int t = index.nearest(q, &d2);
+    if (on_face[size_t(t)] && d2 < reach * reach && normal.dot(N.row(t)) > kMaxNormalAngleCos)
+      all[size_t(i)] = {t, q, normal};
+  }
+  std::vector<std::tuple<int, Vec3, Vec3>> kept;
+  for (const auto& x : all)
+    if (std::get<0>(x) >= 0) kept.push_back(x);
+  return kept;
 }
 
 struct NonrigidFit {
   MatrixX3d X;                            // fitted template vertices, template frame
   std::map<std::string, Vec3> landmarks;  // fitted template landmarks, template frame
   double coverage = 0;
+  double bending = 0;  // 95th percentile of the face's displacement, over head height
 };
 
 // Embedded deformation fit (Li et al. 2009): point-to-plane + point-to-point data terms over
@@ -298,9 +358,19 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
   for (int it = 0; it < n; ++it) {
     const double a = n > 1 ? double(it) / (n - 1) : 1.0;
     const MatrixX3d X = deformed();
-    const auto matches = match(scan, S, X, vertex_normals(X, tpl.F),
-                               H * (kFitReach + a * (kFitReachFinal - kFitReach)));
+    const MatrixX3d N = vertex_normals(X, tpl.F);
+    const double reach = H * (kFitReach + a * (kFitReachFinal - kFitReach));
+    const auto matches = match(scan, S, X, N, reach);
     std::vector<DeformationGraph::Target> targets = user;
+    for (const auto& [v, q, n] : scan_pulls(scan, S, X, N, on_face, reach)) {
+      DeformationGraph::Target t;
+      t.binding = bindings[size_t(v)];
+      t.target = q;
+      t.normal = n;
+      t.point = 0.1;
+      t.plane = 1.0;
+      targets.push_back(t);
+    }
     for (const Match& m : matches) {
       if (m.sample % kFitStride) continue;
       DeformationGraph::Target t;
@@ -319,8 +389,13 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
       throw Cancelled();
   }
   out.X = deformed();
-  out.coverage =
-      coverage(match(scan, S, out.X, vertex_normals(out.X, tpl.F), kInlier * H), on_face, H);
+  out.coverage = coverage(match(scan, S, out.X, vertex_normals(out.X, tpl.F), kInlier * H), on_face,
+                          kInlier * H);
+  // How far the face had to bend from the aligned template (a face bends little).
+  std::vector<double> moved;
+  for (Eigen::Index v = 0; v < out.X.rows(); ++v)
+    if (on_face[size_t(v)]) moved.push_back((out.X.row(v) - tpl.V.row(v)).norm() / H);
+  out.bending = percentile(moved, 0.95);
   for (const auto& [name, l] : tpl.landmarks)
     out.landmarks[name] = graph.deform(graph.bind(landmark_position(tpl.V, tpl.F, l)));
   return out;
@@ -467,7 +542,8 @@ std::vector<FoundLandmark> transfer_landmarks(const Scan& scan, const Similarity
 
 FitQuality measure_fit(const Scan& scan, const Similarity& S, const FaceTemplate& tpl,
                        const std::vector<int>& labels, const SurfaceIndex& fitted,
-                       double rigid_coverage, double fit_coverage) {
+                       double rigid_coverage, const NonrigidFit& nonrigid) {
+  const double fit_coverage = nonrigid.coverage;
   std::vector<char> on_face(size_t(scan.V.rows()), 0);
   for (Eigen::Index f = 0; f < scan.F.rows(); ++f)
     if (labels[size_t(f)] >= 0)
@@ -483,6 +559,7 @@ FitQuality measure_fit(const Scan& scan, const Similarity& S, const FaceTemplate
   q.scale = S.s;
   q.head_height = S.s * tpl.head_height;
   q.coverage = fit_coverage;
+  q.bending = nonrigid.bending;
   double sum2 = 0;
   for (double x : d) sum2 += x * x;
   q.rms = d.empty() ? 0.0 : std::sqrt(sum2 / double(d.size()));
@@ -495,6 +572,10 @@ FitQuality measure_fit(const Scan& scan, const Similarity& S, const FaceTemplate
                          " of itself on this mesh before bending and " + pct(fit_coverage) +
                          " after: it may not be a face, or the up/forward axes are wrong (check "
                          "--up/--forward, or give three landmarks)");
+  else if (q.bending > kMaxBending)
+    q.warnings.push_back("the face template had to bend by " + pct(q.bending) +
+                         " of the head height to fit: it may not be a face, or not a whole "
+                         "one; check the labels, or give three landmarks");
   else if (q.p95_relative > 0.05)
     q.warnings.push_back("the face template fits loosely (95% of the face within " +
                          pct(q.p95_relative) +
@@ -555,7 +636,7 @@ TemplateFitResult fit_face_template(const MatrixX3d& V, const MatrixX3i& F,
   out.region_names = tpl.planes;
   report(0.95, "finding the landmarks");
   out.landmarks = transfer_landmarks(scan, aligned.S, fit, options);
-  out.fit = measure_fit(scan, aligned.S, tpl, out.labels, fitted, aligned.coverage, fit.coverage);
+  out.fit = measure_fit(scan, aligned.S, tpl, out.labels, fitted, aligned.coverage, fit);
   out.fitted_template.resize(fit.X.rows(), 3);
   for (Eigen::Index v = 0; v < fit.X.rows(); ++v)
     out.fitted_template.row(v) = aligned.S.to_scan(fit.X.row(v));

@@ -38,6 +38,7 @@ struct FitQuality {
   double head_height = 0.0;                       // chin tip to the crown, scan units
   double rms_relative = 0.0, p95_relative = 0.0;  // over head_height
   double coverage = 0.0;              // share of the template's face that found scan data
+  double bending = 0.0;               // 95th percentile of how far the face bent, over head height
   double scale = 0.0;                 // scan units per template cm
   std::vector<std::string> warnings;  // a sentence each; empty when the fit is good
 };

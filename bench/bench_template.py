@@ -1,0 +1,92 @@
+"""Face template fit: landmark error per landmark, label consistency and speed, on ICT scans.
+
+    PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py            # 8 scans + speed
+    PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py --quick    # 4 scans, 100k only
+
+Scans (tests/python/face_scans.py): random ICT identities, every third with a light expression,
+re-triangulated, 0.3 mm of normal noise, tilted by up to 15 degrees, in mm, cm or m, every other
+without the back of the head. Errors are in mm on heads about 23 cm tall. Times are wall-clock
+and process CPU (the machine may be shared: CPU is the steadier figure), medians of 3 runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests" / "python"))
+sys.path.insert(0, str(HERE.parent / "addon"))
+
+import face_scans  # noqa: E402
+import lanteri  # noqa: E402
+import meshgen  # noqa: E402
+
+UNITS = ("mm", "cm", "m")
+EXPRESSIONS = ({"mouthSmile_L": 0.4, "mouthSmile_R": 0.4}, {"browInnerUp_L": 0.5,
+               "browInnerUp_R": 0.5}, {"jawOpen": 0.2})
+
+
+def scan(i: int, n_vertices: int):
+    unit = UNITS[i % 3]
+    expressions = EXPRESSIONS[(i // 3) % 3] if i % 3 == 2 else None
+    V, F, lm = face_scans.face_scan(100 + i, n_vertices, unit=unit, cut=i % 2 == 1,
+                                    expressions=expressions)
+    return V, F, lm, unit
+
+
+def landmark_figures(count: int, n_vertices: int) -> None:
+    per = {name: [] for name in face_scans.EXACT}
+    print(f"landmark error, mm ({count} scans of {n_vertices} vertices)")
+    for i in range(count):
+        V, F, lm, unit = scan(i, n_vertices)
+        r = lanteri.fit_template(V, F)
+        errors = face_scans.landmark_errors_mm(r, V, lm, unit)
+        for name, e in errors.items():
+            per[name].append(e)
+        e = list(errors.values())
+        print(f"  scan {i}: {unit:2s} {'cut' if i % 2 else 'whole'}  mean {np.mean(e):.2f}  "
+              f"max {max(e):.2f}  fit rms {100 * r.fit.rms_relative:.2f}% p95 "
+              f"{100 * r.fit.p95_relative:.2f}% of head height  warnings {len(r.fit.warnings)}")
+    print(f"  {'landmark':20s} {'mean':>6s} {'max':>6s}")
+    for name, e in per.items():
+        print(f"  {name:20s} {np.mean(e):6.2f} {max(e):6.2f}")
+    everything = [x for e in per.values() for x in e]
+    print(f"  {'all':20s} {np.mean(everything):6.2f} {max(everything):6.2f}")
+
+
+def speed_figures(sizes, runs: int) -> None:
+    print("speed (median of %d)" % runs)
+    for n in sizes:
+        V, F, _, _ = scan(0, n)
+        walls, cpus = [], []
+        for _ in range(runs):
+            t, c = time.perf_counter(), time.process_time()
+            lanteri.fit_template(V, F)
+            walls.append(time.perf_counter() - t)
+            cpus.append(time.process_time() - c)
+        print(f"  {len(V):7d} vertices: {statistics.median(walls):6.2f} s wall, "
+              f"{statistics.median(cpus):6.2f} s CPU")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    try:
+        meshgen.shared_dir()
+    except meshgen.SharedDataMissing as error:
+        print(f"skipped: {error}")
+        return 0
+    landmark_figures(4 if args.quick else 8, 30000)
+    speed_figures((100000,) if args.quick else (100000, 400000), 1 if args.quick else 3)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
