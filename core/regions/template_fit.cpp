@@ -6,7 +6,6 @@
 #include <limits>
 #include <numeric>
 #include <queue>
-#include <tuple>
 
 #include "mesh/spatial.h"
 #include "regions/deformation_graph.h"
@@ -25,7 +24,6 @@ constexpr double kLabelReach = 0.06;    // scan faces farther than this from the
 constexpr double kInlier = 0.03;        // a template point "found" the scan within this
 constexpr double kMaxNormalAngleCos = 0.5;  // correspondences within 60 degrees
 constexpr double kMaxBending = 0.08;        // faces bend 3-5% of the head height, the bunny 28%
-constexpr int kScanSamples = 8000;          // scan points that pull the template (scan -> template)
 constexpr int kFitStride = 2;               // every second template vertex is a data point
 constexpr int kStepsPerIteration = 2;       // Levenberg-Marquardt steps per correspondence update
 
@@ -296,34 +294,6 @@ Alignment align(const Scan& scan, const FaceTemplate& tpl, const TemplateFitOpti
   return best;
 }
 
-// Scan -> template correspondences: scan points pull the closest template point of the face, so
-// the template also covers the scan's relief (lips, nose wings) instead of sliding past it.
-// Returns (template vertex, scan point, scan normal), template frame.
-std::vector<std::tuple<int, Vec3, Vec3>> scan_pulls(const Scan& scan, const Similarity& S,
-                                                    const MatrixX3d& X, const MatrixX3d& N,
-                                                    const std::vector<char>& on_face,
-                                                    double reach) {
-  const PointIndex index(X);
-  const Eigen::Index stride = std::max<Eigen::Index>(1, scan.V.rows() / kScanSamples);
-  const Eigen::Index n = (scan.V.rows() + stride - 1) / stride;
-  std::vector<std::tuple<int, Vec3, Vec3>> all(size_t(n), {-1, Vec3::Zero(), Vec3::Zero()});
-#pragma omp parallel for schedule(static)
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Index v = i * stride;
-    if (scan.near_boundary[size_t(v)]) continue;
-    const Vec3 q = S.to_template(scan.V.row(v));
-    const Vec3 normal = S.R.transpose() * scan.normals.row(v).transpose();
-    double d2 = 0;
-    const int t = index.nearest(q, &d2);
-    if (on_face[size_t(t)] && d2 < reach * reach && normal.dot(N.row(t)) > kMaxNormalAngleCos)
-      all[size_t(i)] = {t, q, normal};
-  }
-  std::vector<std::tuple<int, Vec3, Vec3>> kept;
-  for (const auto& x : all)
-    if (std::get<0>(x) >= 0) kept.push_back(x);
-  return kept;
-}
-
 struct NonrigidFit {
   MatrixX3d X;                            // fitted template vertices, template frame
   std::map<std::string, Vec3> landmarks;  // fitted template landmarks, template frame
@@ -362,15 +332,6 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
     const double reach = H * (kFitReach + a * (kFitReachFinal - kFitReach));
     const auto matches = match(scan, S, X, N, reach);
     std::vector<DeformationGraph::Target> targets = user;
-    for (const auto& [v, q, n] : scan_pulls(scan, S, X, N, on_face, reach)) {
-      DeformationGraph::Target t;
-      t.binding = bindings[size_t(v)];
-      t.target = q;
-      t.normal = n;
-      t.point = 0.1;
-      t.plane = 1.0;
-      targets.push_back(t);
-    }
     for (const Match& m : matches) {
       if (m.sample % kFitStride) continue;
       DeformationGraph::Target t;
