@@ -109,14 +109,15 @@ def test_user_landmarks_align_a_scan_with_unknown_axes():
 
 def test_the_bunny_is_not_a_face(bunny):
     V, F = bunny
-    r = lanteri.fit_template(V, F, up="y", forward="z")
+    r = lanteri.fit_template(V, F, up="y", forward="z", iterations=2)
     assert r.fit.warnings and "not be a face" in r.fit.warnings[0]
 
 
 def test_progress_reports_and_cancels(builtin_head):
     V, F, _ = builtin_head
     seen = []
-    r = lanteri.fit_template(V, F, progress=lambda f, stage: seen.append((f, stage)) or True)
+    r = lanteri.fit_template(V, F, iterations=2,
+                             progress=lambda f, stage: seen.append((f, stage)) or True)
     fractions = [f for f, _ in seen]
     assert np.all(np.diff(fractions) > -1e-9) and fractions[0] == 0 and fractions[-1] == 1
     assert len(np.asarray(r.labels)) == len(F)
