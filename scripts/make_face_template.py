@@ -235,16 +235,26 @@ def face_mask(X, L, D):
 
 
 def label_faces(X, T, seeds, mask):
-    """Each triangle takes the plane of its nearest seed (Voronoi on the surface points)."""
+    """Each triangle takes the plane of its nearest seed (Voronoi on the surface points).
+
+    Distances are taken on the left half (|x|) against the midline and left seeds, and a left
+    plane becomes its right twin for x < 0: the labels are exactly symmetric and do not hang on
+    rounding where a midline triangle is as near to a left seed as to its mirror image.
+    """
     C = X[T].mean(1)
     names, pts = [], []
     for name, ps in seeds.items():
+        if name.endswith("_r"):
+            continue
         for p in ps:
             names.append(PLANES.index(name))
             pts.append(p)
     pts = np.array(pts)
-    nearest = np.argmin(np.linalg.norm(C[:, None] - pts[None], axis=2), axis=1)
+    half = np.c_[np.abs(C[:, 0]), C[:, 1:]]
+    nearest = np.argmin(np.linalg.norm(half[:, None] - pts[None], axis=2), axis=1)
     labels = np.array(names)[nearest]
+    right = (C[:, 0] < -1e-9) & np.array([PLANES[k].endswith("_l") for k in labels])
+    labels[right] = [PLANES.index(PLANES[k][:-2] + "_r") for k in labels[right]]
     labels[~mask[T].all(1)] = -1
     return labels
 
