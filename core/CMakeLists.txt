@@ -5,11 +5,27 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS looks/presets.jso
 
 # The C++ core, one folder per stage of the paper's pipeline:
 #   mesh -> regions -> abstraction -> stylization (coarse solve) -> transfer
+find_package(nlohmann_json 3 REQUIRED)
+
+# The face template ships as a data file (scripts/make_face_template.py makes it) and is compiled
+# into the library, so the CLI, Python and Blender need no path to find it.
+set(face_template_json ${CMAKE_CURRENT_SOURCE_DIR}/regions/data/face_template.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${face_template_json})
+file(READ ${face_template_json} LANTERI_FACE_TEMPLATE_JSON)
+configure_file(regions/face_template_data.cpp.in
+  ${CMAKE_CURRENT_BINARY_DIR}/face_template_data.cpp @ONLY)
+
 add_library(lanteri_core STATIC
   mesh/mesh.cpp
   mesh/builtin.cpp
+  mesh/landmarks.cpp
+  mesh/spatial.cpp
   regions/region_graph.cpp
   regions/vsa.cpp
+  regions/face_template.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/face_template_data.cpp
+  regions/deformation_graph.cpp
+  regions/template_fit.cpp
   abstraction/abstraction.cpp
   stylization/region_transform.cpp
   stylization/lanteri_constraints.cpp
