@@ -2,6 +2,7 @@
 
 #include <malloc.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -49,6 +50,27 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
     b.kappa.push_back(std::move(kappa));
   }
   return b;
+}
+
+// The faces whose corners are all at least 5 degrees: slivers (a scan's noisy centroid splits)
+// flip under any smooth deformation, so unfold() watches only these.
+MatrixX3i well_shaped_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
+  const double min_cos = std::cos(175.0 * M_PI / 180.0), max_cos = std::cos(5.0 * M_PI / 180.0);
+  std::vector<int> keep;
+  for (int f = 0; f < int(F.rows()); ++f) {
+    bool ok = true;
+    for (int k = 0; k < 3 && ok; ++k) {
+      const Vec3 a = V.row(F(f, (k + 1) % 3)) - V.row(F(f, k));
+      const Vec3 b = V.row(F(f, (k + 2) % 3)) - V.row(F(f, k));
+      const double n = a.norm() * b.norm();
+      const double c = n > 0 ? a.dot(b) / n : 1.0;
+      ok = c < max_cos && c > min_cos;
+    }
+    if (ok) keep.push_back(f);
+  }
+  MatrixX3i out(Eigen::Index(keep.size()), 3);
+  for (size_t i = 0; i < keep.size(); ++i) out.row(Eigen::Index(i)) = F.row(keep[i]);
+  return out;
 }
 
 }  // namespace
@@ -138,6 +160,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints));
   transforms_.assign(size_t(K) + 1, Affine{});
   residuals_.resize(size_t(K));
+  unfold_scale_.assign(size_t(K), 1.0);
   for (int r = 0; r < K; ++r)
     residuals_[size_t(r)].setZero(Eigen::Index(abstraction_->region_anchors[size_t(r)].size()), 3);
   out_.resize(V.rows(), 3);
@@ -155,6 +178,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
         landmark_faces.row(k) = F_.row(l.face);
         l.face = int(k++);
       }
+    faces_ = well_shaped_faces(V, F_);  // for unfold()
     F_ = landmark_faces.topRows(k);
   }
   // Positions in float: the output is float32, so double input adds nothing to it.
@@ -308,26 +332,58 @@ void Stylizer::refresh_transforms() {
   transforms_[size_t(K)] = Affine{};
 }
 
+Eigen::Vector3d Stylizer::blended(int v) const {
+  constexpr int S = BlendWeights::kSlots;
+  const uint16_t* reg = blend_weights_.region.data() + size_t(v) * S;
+  const float* wt = blend_weights_.weight.data() + size_t(v) * S;
+  const int K = abstraction_->graph.region_count;
+  const Eigen::Vector3d x = V_.row(v).cast<double>();
+  Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  for (int s = 0; s < S; ++s) {
+    if (wt[s] == 0.0f) continue;
+    const int r = reg[s];
+    y += double(wt[s]) * transforms_[size_t(r)](x);
+    if (r < K && unfold_scale_[size_t(r)] > 0)
+      correction_->add(v, r, residuals_[size_t(r)].data(), double(wt[s]) * unfold_scale_[size_t(r)],
+                       y);
+  }
+  return y;
+}
+
 void Stylizer::blend() {
   const int nV = int(V_.rows());
-  constexpr int S = BlendWeights::kSlots;
-  const uint16_t* reg = blend_weights_.region.data();
-  const float* wt = blend_weights_.weight.data();
-  const Affine* T = transforms_.data();
-  const int K = abstraction_->graph.region_count;
 #pragma omp parallel for schedule(static)
-  for (int v = 0; v < nV; ++v) {
-    const Eigen::Vector3d x = V_.row(v).cast<double>();
-    Eigen::Vector3d y = Eigen::Vector3d::Zero();
-    for (int s = 0; s < S; ++s) {
-      const float w = wt[size_t(v) * S + size_t(s)];
-      if (w == 0.0f) continue;
-      const int r = reg[size_t(v) * S + size_t(s)];
-      y += double(w) * T[r](x);
-      if (r < K) correction_->add(v, r, residuals_[size_t(r)].data(), double(w), y);
+  for (int v = 0; v < nV; ++v) out_.row(v) = blended(v).cast<float>();
+}
+
+bool Stylizer::unfold() {
+  // The anchor correction follows the coarse solution where it bends a region; where the coarse
+  // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. The regions that
+  // own a folded triangle take half their correction (a quarter, then none) and the blend is
+  // redone: a whole region's correction scales, so the output stays smooth.
+  const int nF = int(faces_.rows());
+  std::vector<char> hit(unfold_scale_.size(), 0);
+  bool any = false;
+#pragma omp parallel for schedule(static)
+  for (int f = 0; f < nF; ++f) {
+    const int a = faces_(f, 0), b = faces_(f, 1), c = faces_(f, 2);
+    const Eigen::Vector3f n0 = (V_.row(b) - V_.row(a)).cross(V_.row(c) - V_.row(a));
+    const Eigen::Vector3f n1 = (out_.row(b) - out_.row(a)).cross(out_.row(c) - out_.row(a));
+    if (n0.dot(n1) >= 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      const size_t at = size_t(faces_(f, k)) * BlendWeights::kSlots;
+      for (int sl = 0; sl < BlendWeights::kSlots; ++sl) {
+        const int r = blend_weights_.region[at + size_t(sl)];
+        if (blend_weights_.weight[at + size_t(sl)] > 0 && r < int(hit.size())) hit[size_t(r)] = 1;
+      }
     }
-    out_.row(v) = y.cast<float>();
   }
+  for (size_t r = 0; r < hit.size(); ++r)
+    if (hit[r] && unfold_scale_[r] > 0) {
+      unfold_scale_[r] = unfold_scale_[r] > 0.3 ? unfold_scale_[r] * 0.5 : 0.0;
+      any = true;
+    }
+  return any;
 }
 
 const MatrixX3f& Stylizer::update() {
@@ -336,6 +392,12 @@ const MatrixX3f& Stylizer::update() {
   last_solved_ = false;
   last_domains_ = 0;
   bool changed = false;
+  if (solve_dirty_ &&
+      std::any_of(unfold_scale_.begin(), unfold_scale_.end(), [](double x) { return x != 1.0; })) {
+    // A new solve starts from the whole correction; unfold() scales it down where it folds.
+    unfold_scale_.assign(unfold_scale_.size(), 1.0);
+    solver_->set_correction_scale(unfold_scale_);
+  }
   if (solve_dirty_) {
     auto t0 = Clock::now();
     solver_->set_weights(params_.coarse);
@@ -373,6 +435,17 @@ const MatrixX3f& Stylizer::update() {
   if (changed) {
     auto t0 = Clock::now();
     blend();
+    // Where the correction folds triangles, scale it down region by region; the Lanteri
+    // constraints see the scaled correction, so re-solve (warm) when they are on.
+    for (int pass = 0; pass < 3 && unfold(); ++pass) {
+      if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) {
+        solver_->set_correction_scale(unfold_scale_);
+        last_solve_ = solver_->solve();
+        last_solved_ = true;
+        refresh_transforms();
+      }
+      blend();
+    }
     timings_.blend = since(t0);
   }
   timings_.total = since(t_start);
@@ -430,9 +503,9 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
 
 size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
-  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + field_.size() * 4 +
-         blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 + nV * 12 /*out*/ +
-         nV * 12 /*V as float*/;
+  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() +
+         size_t(faces_.size()) * 4 + field_.size() * 4 + blend_weights_.region.size() * 2 +
+         blend_weights_.weight.size() * 4 + nV * 12 /*out*/ + nV * 12 /*V as float*/;
 }
 
 MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,

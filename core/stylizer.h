@@ -77,12 +77,17 @@ class Stylizer {
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
   void blend();
+  // v's output: the blend of T_r plus the anchor correction (times unfold_scale_).
+  Eigen::Vector3d blended(int v) const;
+  bool unfold();                      // scales down the correction of regions with folded triangles
+  std::vector<double> unfold_scale_;  // per region, this update
   static constexpr double kMaxBend = 0.04;  // see bend_limited()
   MatrixX3d bend_limited(MatrixX3d residuals, int r) const;
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
-  MatrixX3i F_;  // all faces during set-up; afterwards only those landmarks sit on
+  MatrixX3i F_;      // all faces during set-up; afterwards only those landmarks sit on
+  MatrixX3i faces_;  // all faces, kept for unfold()
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
   std::unique_ptr<SkinningPyramid> pyramid_;

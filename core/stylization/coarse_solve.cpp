@@ -83,6 +83,7 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
                           std::min(slivers[size_t(adj[p].i)], slivers[size_t(adj[p].j)]);
   region_planarity_.assign(size_t(K), 1.0);
   region_mu_.assign(size_t(K), 0.0);
+  correction_scale_.assign(size_t(K), 1.0);
   region_active_.assign(size_t(K), 0);
   std::vector<int> triangles(size_t(K), 0);
   for (int r : abs_.triangle_region) ++triangles[size_t(r)];
@@ -301,6 +302,7 @@ void CoarseSolver::build() {
     t.plane_centroid = &abs_.plane_centroid;
     t.fits = &fits_;
     t.fits_version = &fits_version_;
+    t.correction_scale = &correction_scale_;
     t.eps2 = eps2_;
     t.blend.point = blend.point;
     for (size_t i = 0; i < blend.regions.size(); ++i) {
@@ -366,6 +368,13 @@ void CoarseSolver::set_region_planarity(int region, double factor) {
   region_planarity_[size_t(region)] = factor;
 }
 
+void CoarseSolver::set_correction_scale(const std::vector<double>& scale) {
+  if (scale.size() != size_t(abs_.graph.region_count))
+    throw InputError("internal: one correction scale per region is needed");
+  if (scale != correction_scale_) ++fits_version_;
+  correction_scale_ = scale;
+}
+
 void CoarseSolver::set_planarization(const std::vector<double>& mu) {
   if (mu.size() != region_mu_.size())
     throw InputError("internal: one planarization value per region is needed");
@@ -397,7 +406,7 @@ SolveReport CoarseSolver::run(bool rest) {
   options.max_num_iterations = 200;
   // Converge on the cost alone: the gradient and step tolerances are absolute in the mesh's units,
   // so they would stop a scan in mm earlier than the same scan in m.
-  options.function_tolerance = 1e-9;
+  options.function_tolerance = rest || cold_ ? 1e-9 : 1e-6;
   options.gradient_tolerance = 0.0;
   options.parameter_tolerance = 0.0;
   options.num_threads = 1;
@@ -444,7 +453,11 @@ SolveReport CoarseSolver::solve() {
     report.converged = true;
   } else {
     if (was_rest) x_ = rest_x_;
+    // A solve from rest converges fully (the result must not depend on where it stopped); a
+    // warm-started slider update stops at the default tolerance.
+    cold_ = was_rest || first_solve_;
     report = run(false);
+    first_solve_ = false;
   }
   report.terms = evaluate_terms();
   report.total = 0;

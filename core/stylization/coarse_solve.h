@@ -27,7 +27,7 @@ struct CoarseWeights {
   // Multiplies lambda_v in Eq. 11a-c. With the calibrated exaggeration (dihedral_gain) the
   // paper's x1 lets the nine measurements drift ~7 % at lambda_d = 2.3 on ICT heads; x40 keeps
   // them within 1 % (bench/bench_look.py).
-  double lanteri_weight = 40.0;
+  double lanteri_weight = 60.0;
 };
 
 // The exaggeration slider's calibration: the weight of E_style's dihedral term for a slider
@@ -36,7 +36,7 @@ struct CoarseWeights {
 // "pushed too far": the curve makes 1 open adjacent planes by ~2 degrees on a head and 2.3 by
 // ~6.5 (measured by bench/bench_look.py), and stays finite up to the slider's end (3).
 constexpr double kDihedralGain = 3.0;
-constexpr double kDihedralLimit = 5.45;
+constexpr double kDihedralLimit = 4.5;
 // beta of the dihedral term's stabilizer (coarse_energy.h): a pair's cosine drops by at most
 // 1 / (2 beta).
 constexpr double kDihedralStabilizer = 1.0;
@@ -78,6 +78,9 @@ class CoarseSolver {
   // Planarization mu_r of each region, which the Lanteri constraints see through T(p) (Eq. 3).
   void set_planarization(const std::vector<double>& mu);
   bool has_lanteri_constraints() const { return !constraints_.empty(); }
+  // The share of each region's anchor correction the transfer applies (Stylizer::unfold), which
+  // the Lanteri constraints see through T(p).
+  void set_correction_scale(const std::vector<double>& scale);
 
   // Solves the current weights from the last solution. Re-solves the rest state first when a
   // weight that shapes it changed.
@@ -129,7 +132,9 @@ class CoarseSolver {
   std::vector<double> region_planarity_;  // factor per region
   std::vector<char> region_active_;       // regions in the solve
   std::vector<double> region_mu_;         // planarization per region (Lanteri's T(p))
+  std::vector<double> correction_scale_;  // per region (Lanteri's T(p))
   bool rest_dirty_ = true;
+  bool first_solve_ = true, cold_ = true;  // the next solve starts from rest
 
   std::vector<double> input_x_, rest_x_, x_;  // 3A anchor coordinates
   std::vector<Vec3> rest_normal_, rest_centroid_;

@@ -53,16 +53,21 @@ struct LandmarkTransform {
   // Bumped by the solver whenever the fits or the planarization change; the point motions are
   // cached until then (they depend on nothing else). Null: recomputed at every evaluation.
   const int* fits_version = nullptr;
+  // Per region, the share of its anchor correction the transfer applies (null: all of it).
+  const std::vector<double>* correction_scale = nullptr;
   double eps2 = 0;
 
   // Region i's PointMotion at this landmark (needs fits).
   const PointMotion& motion(size_t i) const {
     if (!fits_version || *fits_version != cached_version_ || motions_.size() != shapes.size()) {
       motions_.clear();
-      for (size_t k = 0; k < shapes.size(); ++k)
-        motions_.push_back(
-            point_motion((*fits)[size_t(blend.regions[k])], planarized(blend.regions[k]),
-                         k < blend.kappa.size() ? blend.kappa[k] : std::vector<double>{}));
+      for (size_t k = 0; k < shapes.size(); ++k) {
+        const int r = blend.regions[k];
+        std::vector<double> kappa = k < blend.kappa.size() ? blend.kappa[k] : std::vector<double>{};
+        if (correction_scale)
+          for (double& x : kappa) x *= (*correction_scale)[size_t(r)];
+        motions_.push_back(point_motion((*fits)[size_t(r)], planarized(r), kappa));
+      }
       cached_version_ = fits_version ? *fits_version : -1;
     }
     return motions_[i];
