@@ -18,5 +18,6 @@ using FRef = Eigen::Ref<const MatrixX3i>;
 void bind_mesh(py::module_& m);
 void bind_regions(py::module_& m);
 void bind_stylizer(py::module_& m);
+void bind_measure(py::module_& m);
 
 }  // namespace lanteri::bindings

@@ -6,4 +6,5 @@ PYBIND11_MODULE(_core, m) {
   lanteri::bindings::bind_mesh(m);
   lanteri::bindings::bind_regions(m);
   lanteri::bindings::bind_stylizer(m);
+  lanteri::bindings::bind_measure(m);
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "abstraction/abstraction.h"
+#include "cli_common.h"
 #include "mesh/builtin.h"
 #include "mesh/mesh.h"
 #include "regions/vsa.h"
@@ -16,14 +17,9 @@
 
 using json = nlohmann::json;
 using namespace lanteri;
+using namespace lanteri::cli;
 
 namespace {
-
-constexpr int kUsage = 2, kInput = 3, kInternal = 4;
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 const char* kMainHelp = R"(lanteri - sculptural stylization of 3D head scans
 
@@ -32,6 +28,7 @@ usage: lanteri COMMAND [options]
 commands:
   segment   split a mesh into sculptor's planes (VSA) and write the regions
   stylize   exaggerate the planes of a mesh and write the stylized mesh
+  measure   eye-socket depth, Lanteri measurements, and what a stylization changed
   help      this text; `lanteri COMMAND --help` documents a command
 
 INPUT is a mesh file (OBJ, PLY, STL, OFF) or `builtin:head[:N]`, a procedural bust the
@@ -156,16 +153,6 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open '" + path + "'");
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError("'" + path + "' is not valid JSON: " + e.what());
-  }
-}
-
 struct Loaded {
   TriangleMesh mesh;
   std::map<std::string, int> builtin_landmarks;
@@ -190,23 +177,6 @@ Loaded load_input(const std::string& input) {
   }
   l.mesh = load_mesh(input);
   return l;
-}
-
-std::vector<int> read_labels(const std::string& path, int faces) {
-  const json j = read_json(path);
-  const json& list = j.is_array() ? j : j.value("labels", json());
-  if (!list.is_array())
-    throw InputError("'" + path + "' has no \"labels\" list (one int per face)");
-  std::vector<int> labels;
-  labels.reserve(list.size());
-  for (const auto& x : list) {
-    if (!x.is_number_integer()) throw InputError("'" + path + "': labels must be integers");
-    labels.push_back(x.get<int>());
-  }
-  if (int(labels.size()) != faces)
-    throw InputError("'" + path + "' has " + std::to_string(labels.size()) +
-                     " labels but the mesh has " + std::to_string(faces) + " (triangulated) faces");
-  return labels;
 }
 
 using Clock = std::chrono::steady_clock;
@@ -318,20 +288,7 @@ int run_stylize(const Args& a) {
   std::map<std::string, Landmark> landmarks;
   for (const auto& [name, v] : in.builtin_landmarks)
     landmarks[name] = Landmark{name, v, -1, Vec3::Zero()};
-  if (!a.landmarks.empty()) {
-    landmarks.clear();
-    const json j = read_json(a.landmarks);
-    if (!j.is_object())
-      throw InputError("'" + a.landmarks + "' must map landmark names to [x, y, z]");
-    for (const auto& [name, value] : j.items()) {
-      const auto& known = landmark_names();
-      if (std::find(known.begin(), known.end(), name) == known.end())
-        throw InputError("unknown landmark '" + name + "' in '" + a.landmarks + "'");
-      if (!value.is_array() || value.size() != 3)
-        throw InputError("landmark '" + name + "' must be [x, y, z]");
-      landmarks[name] = landmark_from_point(m.V, m.F, name, Vec3(value[0], value[1], value[2]));
-    }
-  }
+  if (!a.landmarks.empty()) landmarks = read_landmarks(a.landmarks, m.V, m.F);
   json params_file = a.params_in.empty() ? json::object() : read_json(a.params_in);
   StyleParams params;
   apply_params(params_file, params);
@@ -419,6 +376,7 @@ int run_stylize(const Args& a) {
 
 int main(int argc, char** argv) {
   try {
+    if (argc >= 2 && std::string(argv[1]) == "measure") return run_measure(argc, argv);
     const Args a = parse(argc, argv);
     if (a.help) {
       std::cout << (a.command == "segment"   ? kSegmentHelp

@@ -1,5 +1,7 @@
 # The C++ core, one folder per stage of the paper's pipeline:
 #   mesh -> regions -> abstraction -> stylization (coarse solve) -> transfer
+# and measure/, analysis of any mesh (eye-socket depth, Lanteri measurements, plane angles).
+find_package(nlohmann_json 3 REQUIRED)
 add_library(lanteri_core STATIC
   mesh/mesh.cpp
   mesh/builtin.cpp
@@ -13,10 +15,11 @@ add_library(lanteri_core STATIC
   transfer/skinning_pyramid.cpp
   transfer/smoothing_field.cpp
   stylizer.cpp
+  measure/measure.cpp
 )
 target_include_directories(lanteri_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lanteri_core
   PUBLIC Eigen3::Eigen Ceres::ceres OpenMP::OpenMP_CXX
-  PRIVATE OpenMeshCore CGAL::CGAL)
+  PRIVATE OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json)
 target_compile_options(lanteri_core PRIVATE -Wall -Wextra)
 target_compile_definitions(lanteri_core PUBLIC _USE_MATH_DEFINES)

@@ -25,6 +25,7 @@ try:
         builtin_head,
         check_mesh,
         load_mesh,
+        measure,
         save_mesh,
         segment_vsa,
     )
@@ -38,6 +39,7 @@ try:
         "builtin_head",
         "check_mesh",
         "load_mesh",
+        "measure",
         "save_mesh",
         "segment_vsa",
     ]

@@ -166,3 +166,26 @@ class Stylizer:
 
     def __getattr__(self, name):  # read-only views: last_solve, timings, anchors_*, ...
         return getattr(self._impl, name)
+
+
+def measure(V, F, landmarks: Mapping[str, LandmarkSpec], reference=None, labels=None) -> dict:
+    """Measures a head mesh, and with ``reference`` how it changed from it.
+
+    Inputs
+      V, F       the mesh (e.g. a stylized scan)
+      landmarks  name -> vertex index, (face, barycentric) or [x, y, z]; positions are snapped
+                 onto the reference when one is given (landmarks are picked on the original),
+                 else onto V, as the Stylizer does
+      reference  #V by 3 positions of the mesh before (same vertex order, the same F)
+      labels     #F region per face (-1 = outside): the planes are refitted per label
+    Returns the dict ``lanteri measure --json`` prints: "eye_socket" {"A".."D"} (Section 3.1),
+    "lanteri" (Appendix A), "planes", and with a reference "reference" (the same on it) and
+    "change" (eye_socket and lanteri changes, plane angles and flatness, displacement, flips).
+    """
+    V, F = _vertices(V), _faces(F)
+    R = None if reference is None else _vertices(reference)
+    if R is not None and R.shape != V.shape:
+        raise ValueError(f"reference must have V's shape {V.shape}, got {R.shape}")
+    L = None if labels is None else _labels(labels, F)
+    snapped = _landmarks(V if R is None else R, F, landmarks)
+    return _core.measure(V, F, snapped, R, None if L is None else L.tolist())
