@@ -13,6 +13,7 @@
 #include "mesh/builtin.h"
 #include "mesh/mesh.h"
 #include "regions/vsa.h"
+#include "report.h"
 #include "stylizer.h"
 
 using json = nlohmann::json;
@@ -57,7 +58,7 @@ Stylizes INPUT (same vertices in the same order, same faces): exaggerates the an
 its regions, optionally flattens them, and keeps Lanteri's caliper measurements.
 
 options:
-  -o, --output OUT         .ply or .obj (required)
+  -o, --output OUT         .ply or .obj (required, unless --report gives DIR/stylized.ply)
   --labels FILE.json       region labels ({"labels": [...]} as written by segment)
   --method vsa             segment here instead (default when --labels is absent)
   --regions K              VSA regions (default 24)
@@ -71,6 +72,9 @@ options:
   --params FILE.json       a saved look: every global, per-border and per-region control
                            (flags given on the command line win)
   --save-params FILE.json  write the look used, to re-apply to other scans
+  --report DIR             write DIR/report.html and report.json: before/after pictures
+                           (Blender, where installed) and measurements (see `lanteri measure`)
+  --report-size PX         picture size in the report (default 800)
   --json                   print one JSON summary on stdout
   -h, --help               this text
 )";
@@ -82,6 +86,8 @@ struct Args {
   unsigned seed = 0;
   bool json = false, help = false, no_lanteri = false;
   std::map<std::string, double> numbers;  // explicit --exaggeration etc.
+  std::string report_dir, command_line;
+  int report_size = 800;
 };
 
 double parse_number(const std::string& flag, const std::string& text) {
@@ -131,6 +137,10 @@ Args parse(int argc, char** argv) {
       a.params_in = value();
     else if (arg == "--save-params" && a.command == "stylize")
       a.params_out = value();
+    else if (arg == "--report" && a.command == "stylize")
+      a.report_dir = value();
+    else if (arg == "--report-size" && a.command == "stylize")
+      a.report_size = int(parse_number(arg, value()));
     else if (arg == "--no-lanteri" && a.command == "stylize")
       a.no_lanteri = true;
     else if ((arg == "--exaggeration" || arg == "--planarize" || arg == "--smoothing") &&
@@ -147,7 +157,11 @@ Args parse(int argc, char** argv) {
       throw UsageError("unexpected argument '" + arg + "'");
   }
   if (a.help) return a;
+  for (int i = 0; i < argc; ++i) a.command_line += (i ? " " : "") + std::string(argv[i]);
+  if (a.report_size < 64 || a.report_size > 4096)
+    throw UsageError("--report-size takes 64 to 4096 pixels");
   if (a.input.empty()) throw UsageError("no INPUT mesh given");
+  if (a.output.empty() && !a.report_dir.empty()) a.output = report_mesh_path(a.report_dir);
   if (a.output.empty()) throw UsageError("no output given: add -o OUT.ply");
   if (a.method != "vsa") throw UsageError("--method must be vsa (got '" + a.method + "')");
   return a;
@@ -336,6 +350,23 @@ int run_stylize(const Args& a) {
   json measures = json::object();
   const auto changes = stylizer.measure_changes(out_d);
   for (size_t i = 0; i < changes.size(); ++i) measures[stylizer.measures()[i].label()] = changes[i];
+  if (!a.report_dir.empty())
+    write_report({a.report_dir,
+                  a.input,
+                  a.params_in.empty() ? "set by flags" : a.params_in,
+                  a.command_line,
+                  a.report_size,
+                  &m.V,
+                  &out_d,
+                  &m.F,
+                  &labels,
+                  &landmarks,
+                  params_json(params, borders, regions),
+                  {{"vertices", m.V.rows()},
+                   {"regions", stylizer.abstraction().graph.region_count},
+                   {"anchors", stylizer.abstraction().anchor_vertex.size()},
+                   {"solver_iterations", solve.iterations}},
+                  seconds});
   if (a.json) {
     json j;
     j["vertices"] = m.V.rows();
