@@ -86,12 +86,12 @@ void print_text(const json& j) {
   std::printf("Lanteri measurements (Appendix A):\n");
   for (const auto& [name, value] : j["lanteri"].items()) {
     if (compared)
-      std::printf("  %-44s changed %.3f %%\n", name.c_str(),
+      std::printf("  %-52s changed %.3f %%\n", name.c_str(),
                   100 * j["change"]["lanteri"][name].get<double>());
     else if (value["kind"] == "distance")
-      std::printf("  %-44s %.6g\n", name.c_str(), value["value"].get<double>());
+      std::printf("  %-52s %.6g\n", name.c_str(), value["value"].get<double>());
     else
-      std::printf("  %-44s %s\n", name.c_str(), value["value"].dump().c_str());
+      std::printf("  %-52s %s\n", name.c_str(), value["value"].dump().c_str());
   }
   if (j.contains("planes")) {
     const json& p = j["planes"];

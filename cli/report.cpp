@@ -211,6 +211,8 @@ h3 { font-size: 17px; margin: 14px 0 4px; color: #444; }
 .summary { display: grid; grid-template-columns: repeat(5, 1fr); gap: 10px; margin: 12px 0 18px; }
 .summary div { background: #fff; border-radius: 6px; padding: 10px 12px; }
 .summary b { display: block; font-size: 24px; }
+.summary .good b { color: #1f7a32; } .summary .warn b { color: #a86b00; }
+.summary .bad b { color: #b3261e; }
 .summary span { color: #555; font-size: 14px; }
 figcaption { text-align: center; color: #555; font-size: 14px; padding-top: 4px; }
 .hero { background: #fff; border-radius: 6px; padding: 8px; max-width: 1000px; }
@@ -253,31 +255,41 @@ void html_views(std::ostream& h, const Renders& renders) {
 // Five figures an artist reads first: depth, planes, likeness, motion, flips.
 void html_summary(std::ostream& h, const json& m) {
   const json& c = m["change"];
-  auto box = [&](const std::string& figure, const std::string& caption) {
-    h << "<div><b>" << figure << "</b><span>" << caption << "</span></div>";
+  auto box = [&](const std::string& figure, const std::string& caption, const char* verdict) {
+    h << "<div class=\"" << verdict << "\"><b>" << figure << "</b><span>" << caption
+      << "</span></div>";
   };
   h << "<div class=\"summary\">";
   if (!c["eye_socket"].empty()) {
     double mean = 0;
     for (const auto& [name, x] : c["eye_socket"].items()) mean += x.get<double>();
-    box(signed_percent(mean / double(c["eye_socket"].size())),
-        "eye sockets deeper (mean of A&ndash;D; sculptures +17 &hellip; +63 %)");
+    mean /= double(c["eye_socket"].size());
+    box(signed_percent(mean),
+        "eye-socket depth, mean change of A&ndash;D (sculptures: +17 &hellip; +63 %)",
+        mean >= kSculptedLow && mean <= kSculptedHigh ? "good"
+        : mean > 0                                    ? "warn"
+                                                      : "bad");
   } else {
-    box("&ndash;", "eye sockets: no landmarks");
+    box("&ndash;", "eye-socket depth: no landmarks", "");
   }
   if (c.contains("planes"))
     box((c["planes"]["mean_angle_change_deg"].get<double>() >= 0 ? "+" : "") +
             fixed(c["planes"]["mean_angle_change_deg"].get<double>(), 2) + "&deg;",
-        "angle between adjacent planes, mean change");
+        "angle between adjacent planes, mean change", "");
   double lanteri = 0;
   for (const auto& [name, x] : c["lanteri"].items()) lanteri = std::max(lanteri, x.get<double>());
   box(c["lanteri"].empty() ? "&ndash;" : fixed(100 * lanteri, 2) + " %",
-      "largest change of a Lanteri measurement (likeness; keep within 1 %)");
+      "largest change of a Lanteri measurement (likeness; keep within 1 %)",
+      c["lanteri"].empty()           ? ""
+      : lanteri <= kLanteriTolerance ? "good"
+                                     : "warn");
   box(fixed(100 * c["displacement"]["max"].get<double>(), 2) + " %",
-      "largest vertex motion, of the head's size");
-  box(std::to_string(c["flipped"]["well_shaped"].get<int>()),
+      "largest vertex motion, of the head's size", "");
+  const int flipped = c["flipped"]["well_shaped"].get<int>();
+  box(std::to_string(flipped),
       "well-shaped triangles flipped (" + std::to_string(c["flipped"]["faces"].get<int>()) +
-          " in all)");
+          " in all)",
+      flipped ? "bad" : "good");
   h << "</div>\n";
 }
 

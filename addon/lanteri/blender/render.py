@@ -67,6 +67,7 @@ def reset_scene(size):
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_mode = "RGB"
     scene.render.film_transparent = False
+    scene.display.render_aa = "FXAA"  # one pass: software GL renders each sample in full
     scene.display.shading.light = "STUDIO"
     scene.display.shading.show_cavity = False
     scene.display.shading.show_specular_highlight = False
