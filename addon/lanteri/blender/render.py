@@ -22,7 +22,6 @@ a Blender process runs as a script; it uses bpy, mathutils and numpy only.
 from __future__ import annotations
 
 import argparse
-import colorsys
 import json
 import math
 import sys
@@ -102,16 +101,56 @@ def import_mesh(name, path):
     return obj
 
 
-def plane_palette(labels):
-    """One material per label: well-separated hues (golden-angle steps), soft saturation."""
+# Soft, well-separated colours (after Tableau 10 and ColorBrewer Set3); neighbours never share one.
+PALETTE = [(0.47, 0.62, 0.80), (0.95, 0.62, 0.36), (0.55, 0.76, 0.49), (0.89, 0.49, 0.50),
+           (0.69, 0.58, 0.80), (0.93, 0.80, 0.42), (0.47, 0.76, 0.76), (0.86, 0.60, 0.75),
+           (0.70, 0.60, 0.50), (0.62, 0.80, 0.90), (0.80, 0.85, 0.55), (0.98, 0.75, 0.70)]
+
+
+def label_neighbours(mesh, labels):
+    """label -> set of labels sharing an edge with it."""
+    starts = np.empty(len(mesh.polygons), dtype=np.int64)
+    totals = np.empty(len(mesh.polygons), dtype=np.int64)
+    corners = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.polygons.foreach_get("loop_start", starts)
+    mesh.polygons.foreach_get("loop_total", totals)
+    mesh.loops.foreach_get("vertex_index", corners)
+    nxt = np.arange(len(corners)) + 1
+    last = starts + totals - 1
+    nxt[last] = starts  # each polygon's last corner closes on its first
+    face = np.repeat(np.arange(len(starts)), totals)
+    a, b = corners, corners[nxt]
+    key = np.minimum(a, b) * (len(mesh.vertices) + 1) + np.maximum(a, b)
+    lab = np.asarray(labels)[face]
+    order = np.argsort(key, kind="stable")
+    key, lab = key[order], lab[order]
+    same = key[1:] == key[:-1]
+    neighbours = {}
+    for x, y in zip(lab[:-1][same], lab[1:][same]):
+        if x != y and x >= 0 and y >= 0:
+            neighbours.setdefault(int(x), set()).add(int(y))
+            neighbours.setdefault(int(y), set()).add(int(x))
+    return neighbours
+
+
+def plane_palette(mesh, labels):
+    """One material per label, coloured greedily (most neighbours first) so that no two
+    neighbouring planes share a colour while the palette lasts, and all colours get used.
+    Slot 0 is the clay."""
     materials = [bpy.data.materials.new("clay")]
     materials[0].diffuse_color = (*CLAY, 1)
+    neighbours = label_neighbours(mesh, labels) if len(labels) == len(mesh.polygons) else {}
+    ids = sorted(set(int(x) for x in labels if x >= 0))
+    colour = {}
+    for label in sorted(ids, key=lambda r: (-len(neighbours.get(r, ())), r)):
+        taken = {colour[n] for n in neighbours.get(label, ()) if n in colour}
+        free = [k for k in range(len(PALETTE)) if k not in taken] or list(range(len(PALETTE)))
+        used = [list(colour.values()).count(k) for k in range(len(PALETTE))]
+        colour[label] = min(free, key=lambda k: (used[k], k))  # the least used free colour
     index = {}
-    for k, label in enumerate(sorted(set(int(x) for x in labels if x >= 0))):
-        hue = (k * 0.618034) % 1.0
-        rgb = colorsys.hsv_to_rgb(hue, 0.45, 0.92 - 0.12 * (k % 3))
+    for label in ids:
         m = bpy.data.materials.new(f"plane_{label}")
-        m.diffuse_color = (*rgb, 1)
+        m.diffuse_color = (*PALETTE[colour[label]], 1)
         materials.append(m)
         index[label] = len(materials) - 1
     return materials, index
@@ -228,7 +267,7 @@ def main(argv):
     points = vertex_sample(objects)
     coloured = False
     if labels is not None:
-        materials, index = plane_palette(labels)
+        materials, index = plane_palette(objects[0].data, labels)
         coloured = all([colour_by_labels(obj, labels, materials, index) for obj in objects])
 
     written = {}
