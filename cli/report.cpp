@@ -3,6 +3,8 @@
 // Blender (`blender -b --factory-startup --python render.py -- ...`, Workbench engine).
 #include "report.h"
 
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -159,7 +161,8 @@ Renders render_pictures(const ReportInput& in, const Views& views) {
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   r.ok = status == 0 && fs::exists(dir / "side_by_side.png");
   if (!r.ok)
-    r.note = "No pictures: Blender failed (exit status " + std::to_string(status) +
+    r.note = "No pictures: Blender failed (exit status " +
+             std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : status) +
              "); its output is in render.log.";
   return r;
 }

@@ -102,6 +102,15 @@ def test_report_without_blender_says_so(tmp_path):
     assert (out / "stylized.ply").stat().st_size > 1000  # no -o: the mesh goes in the folder
 
 
+def test_report_when_blender_fails_points_to_its_log(tmp_path):
+    out = tmp_path / "report"
+    p = stylize_report(out, env={"LANTERI_BLENDER": "/bin/false"})
+    assert p.returncode == 0, p.stderr
+    assert "Blender failed (exit status 1)" in p.stderr and "render.log" in p.stderr
+    assert "Blender failed" in (out / "report.html").read_text()
+    assert (out / "render.log").exists()
+
+
 @pytest.mark.skipif(shutil.which("blender") is None, reason="Blender is not installed")
 def test_report_pictures(tmp_path):
     out = tmp_path / "report"
