@@ -303,9 +303,10 @@ void html_eye_sockets(std::ostream& h, const json& m) {
        "(C, D), divided by the distance between the ear bases. Table 1 found sculptures' eye "
        "sockets deeper than humans' by <b>+17 &hellip; +63 %</b>.</p>\n";
   if (m["eye_socket"].empty()) {
-    h << "<p class=\"note\">No eye-socket measures: ";
-    for (const auto& w : m["warnings"]) h << escape(w.get<std::string>()) << ". ";
-    h << "Give the landmarks with <code>--landmarks</code>.</p>\n";
+    h << "<p class=\"note\">No eye-socket measures: they need the inner and outer eye corners, "
+         "the brow mids, the chin tip, the nose bridge, the mouth corners and the ear bases. "
+         "Give them with <code>--landmarks</code> (<code>report.json</code> lists what is "
+         "missing).</p>\n";
     return;
   }
   h << "<table><tr><th>measure</th><th>before</th><th>after</th><th>change</th>"
@@ -401,7 +402,8 @@ std::string html_page(const ReportInput& in, const json& m, const Renders& rende
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>Lanteri: "
     << escape(in.input) << " before and after</title>\n<style>" << kStyle
-    << "</style></head><body><main>\n<h1>" << escape(in.input) << ": before and after</h1>\n"
+    << "</style></head><body><main>\n<h1>" << escape(fs::path(in.input).filename().string())
+    << ": before and after</h1>\n"
     << "<p class=\"sub\">Sculptural stylization with the look <span class=\"look\">"
     << escape(in.look) << "</span> &middot; " << in.summary.value("vertices", 0) << " vertices, "
     << in.summary.value("regions", 0) << " planes</p>\n";

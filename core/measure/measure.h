@@ -6,6 +6,7 @@
 // report and the Python `lanteri.measure` all call `measure()` and `measurements_json()`.
 #pragma once
 
+#include <array>
 #include <map>
 #include <optional>
 #include <string>
