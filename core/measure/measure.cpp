@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <nlohmann/json.hpp>
-#include <set>
 
 namespace lanteri {
 
@@ -59,9 +59,86 @@ double smallest_angle_deg(const MatrixX3d& V, const MatrixX3i& F, Eigen::Index f
   return smallest;
 }
 
+// What the planes' measures need from F and the labels alone (shared by both meshes).
+struct LabelLayout {
+  std::vector<int> ids;                            // labels >= 0, sorted
+  std::vector<std::pair<int, int>> region_vertex;  // (label, vertex), each once
+  std::vector<std::array<int, 2>> pairs;           // labels sharing an edge, i < j
+};
+
+LabelLayout label_layout(const MatrixX3i& F, const std::vector<int>& labels) {
+  LabelLayout layout;
+  std::vector<std::pair<uint64_t, int>> edge_label;  // (edge key, label) of every face corner
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const int r = labels[size_t(f)];
+    if (r < 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t a = uint64_t(F(f, k)), b = uint64_t(F(f, (k + 1) % 3));
+      edge_label.push_back({std::min(a, b) << 32 | std::max(a, b), r});
+      layout.region_vertex.push_back({r, F(f, k)});
+    }
+    layout.ids.push_back(r);
+  }
+  auto sort_unique = [](auto& v) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  };
+  sort_unique(layout.ids);
+  sort_unique(layout.region_vertex);
+  sort_unique(edge_label);
+  for (size_t i = 0; i < edge_label.size();) {  // labels around one edge: a sorted run
+    size_t j = i;
+    while (j < edge_label.size() && edge_label[j].first == edge_label[i].first) ++j;
+    for (size_t a = i; a < j; ++a)
+      for (size_t b = a + 1; b < j; ++b)
+        layout.pairs.push_back({edge_label[a].second, edge_label[b].second});
+    i = j;
+  }
+  sort_unique(layout.pairs);
+  return layout;
+}
+
+PlaneMeasures plane_measures(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
+                             double diagonal, const LabelLayout& layout) {
+  PlaneMeasures pm;
+  const FaceGeometry g = face_geometry(V, F);
+  // Eq. 1: area-weighted normal and centroid per label.
+  std::map<int, Vec3> normal, centroid;
+  std::map<int, double> area;
+  for (int r : layout.ids) {
+    normal[r] = centroid[r] = Vec3::Zero();
+    area[r] = 0;
+  }
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const int r = labels[size_t(f)];
+    if (r < 0) continue;
+    normal[r] += g.area[f] * g.normal.row(f).transpose();
+    centroid[r] += g.area[f] * g.centroid.row(f).transpose();
+    area[r] += g.area[f];
+  }
+  pm.regions = int(layout.ids.size());
+  for (auto& [r, n] : normal) {
+    if (n.norm() > 0) n.normalize();
+    if (area[r] > 0) centroid[r] /= area[r];
+  }
+  // Flatness: every vertex of a region's faces to the region's plane, once per region.
+  double sum2 = 0;
+  for (const auto& [r, v] : layout.region_vertex) {
+    const double d = normal[r].dot(V.row(v).transpose() - centroid[r]);
+    sum2 += d * d;
+  }
+  if (!layout.region_vertex.empty())
+    pm.flatness_rms = std::sqrt(sum2 / double(layout.region_vertex.size())) / diagonal;
+  pm.pairs = layout.pairs;
+  for (const auto& [i, j] : pm.pairs) pm.angle_deg.push_back(angle_between(normal[i], normal[j]));
+  pm.adjacent_pairs = int(pm.pairs.size());
+  for (double a : pm.angle_deg) pm.mean_angle_deg += a / double(pm.pairs.size());
+  return pm;
+}
+
 MeshMeasures measure_one(const MatrixX3d& V, const MatrixX3i& F,
                          const std::map<std::string, Landmark>& landmarks,
-                         const std::vector<int>* labels, double diagonal,
+                         const std::vector<int>* labels, const LabelLayout* layout, double diagonal,
                          std::vector<std::string>* warnings) {
   MeshMeasures m;
   m.landmark_position = landmark_points(V, F, landmarks);
@@ -72,7 +149,7 @@ MeshMeasures measure_one(const MatrixX3d& V, const MatrixX3i& F,
     m.lanteri_value.push_back(
         l.kind == LanteriKind::Absolute ? a : Vec3(a - m.landmark_position.at(l.b)));
   }
-  if (labels) m.planes = plane_measures(V, F, *labels, diagonal);
+  if (labels) m.planes = plane_measures(V, F, *labels, diagonal, *layout);
   return m;
 }
 
@@ -197,53 +274,7 @@ std::map<std::string, double> eye_socket_depth(const std::map<std::string, Vec3>
 
 PlaneMeasures plane_measures(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,
                              double diagonal) {
-  PlaneMeasures pm;
-  const FaceGeometry g = face_geometry(V, F);
-  // Eq. 1: area-weighted normal and centroid per label.
-  std::map<int, Vec3> normal, centroid;
-  std::map<int, double> area;
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const int r = labels[size_t(f)];
-    if (r < 0) continue;
-    normal.try_emplace(r, Vec3::Zero());
-    centroid.try_emplace(r, Vec3::Zero());
-    normal[r] += g.area[f] * g.normal.row(f).transpose();
-    centroid[r] += g.area[f] * g.centroid.row(f).transpose();
-    area[r] += g.area[f];
-  }
-  pm.regions = int(normal.size());
-  for (auto& [r, n] : normal) {
-    if (n.norm() > 0) n.normalize();
-    if (area[r] > 0) centroid[r] /= area[r];
-  }
-  // Flatness: every vertex of a region's faces to the region's plane, once per region.
-  std::set<std::pair<int, int>> region_vertex;
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    if (labels[size_t(f)] >= 0)
-      for (int k = 0; k < 3; ++k) region_vertex.insert({labels[size_t(f)], F(f, k)});
-  double sum2 = 0;
-  for (const auto& [r, v] : region_vertex) {
-    const double d = normal[r].dot(V.row(v).transpose() - centroid[r]);
-    sum2 += d * d;
-  }
-  if (!region_vertex.empty())
-    pm.flatness_rms = std::sqrt(sum2 / double(region_vertex.size())) / diagonal;
-  // Adjacency: labels meeting across an edge.
-  const SurfaceTopology topo(F, int(V.rows()));
-  std::set<std::array<int, 2>> pairs;
-  for (size_t e = 0; e < topo.edges.size(); ++e) {
-    std::set<int> around;
-    for (int k = topo.edge_face_offsets[e]; k < topo.edge_face_offsets[e + 1]; ++k)
-      if (labels[size_t(topo.edge_faces[size_t(k)])] >= 0)
-        around.insert(labels[size_t(topo.edge_faces[size_t(k)])]);
-    for (auto i = around.begin(); i != around.end(); ++i)
-      for (auto j = std::next(i); j != around.end(); ++j) pairs.insert({*i, *j});
-  }
-  pm.pairs.assign(pairs.begin(), pairs.end());
-  for (const auto& [i, j] : pm.pairs) pm.angle_deg.push_back(angle_between(normal[i], normal[j]));
-  pm.adjacent_pairs = int(pm.pairs.size());
-  for (double a : pm.angle_deg) pm.mean_angle_deg += a / double(pm.pairs.size());
-  return pm;
+  return plane_measures(V, F, labels, diagonal, label_layout(F, labels));
 }
 
 Measurements measure(const MatrixX3d& V, const MatrixX3i& F,
@@ -255,9 +286,12 @@ Measurements measure(const MatrixX3d& V, const MatrixX3i& F,
   out.faces = int(F.rows());
   out.diagonal = bounding_box_diagonal(reference ? *reference : V);
   if (!(out.diagonal > 0)) throw InputError("the mesh has no extent: all its vertices coincide");
-  out.mesh = measure_one(V, F, landmarks, labels, out.diagonal, &out.warnings);
+  std::optional<LabelLayout> layout;
+  if (labels) layout = label_layout(F, *labels);
+  const LabelLayout* shared = layout ? &*layout : nullptr;
+  out.mesh = measure_one(V, F, landmarks, labels, shared, out.diagonal, &out.warnings);
   if (!reference) return out;
-  out.reference = measure_one(*reference, F, landmarks, labels, out.diagonal, nullptr);
+  out.reference = measure_one(*reference, F, landmarks, labels, shared, out.diagonal, nullptr);
   ChangeMeasures c;
   for (const auto& [name, after] : out.mesh.eye_socket)
     if (out.reference->eye_socket.count(name) && out.reference->eye_socket.at(name) > 0)
