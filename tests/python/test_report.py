@@ -133,3 +133,13 @@ def test_report_pictures(tmp_path):
     assert 2 * SIZE <= w < 2 * SIZE + 10 and 2 * SIZE <= h < 2 * SIZE + 10
     front = report["images"]["views"]["front"]
     assert (out / front["before"]).read_bytes() != (out / front["before_planes"]).read_bytes()
+
+
+def test_report_flags_are_documented_and_checked(tmp_path):
+    help_text = subprocess.run([str(CLI), "stylize", "--help"], capture_output=True, text=True)
+    assert "--report DIR" in help_text.stdout and "--report-size" in help_text.stdout
+    p = subprocess.run([str(CLI), "stylize", "builtin:head:4", "--report", str(tmp_path),
+                        "--report-size", "10"], capture_output=True, text=True)
+    assert p.returncode == 2 and "--report-size" in p.stderr
+    p = subprocess.run([str(CLI), "stylize", "builtin:head:4"], capture_output=True, text=True)
+    assert p.returncode == 2 and "-o" in p.stderr  # no -o and no --report: nowhere to write
