@@ -129,6 +129,13 @@ PlaneMeasures plane_measures(const MatrixX3d& V, const MatrixX3i& F, const std::
   }
   if (!layout.region_vertex.empty())
     pm.flatness_rms = std::sqrt(sum2 / double(layout.region_vertex.size())) / diagonal;
+  double total_area = 0;
+  for (const auto& [r, a] : area) total_area += a;
+  pm.ids = layout.ids;
+  for (int r : layout.ids) {
+    pm.normal.push_back(normal[r]);
+    pm.area_share.push_back(total_area > 0 ? area[r] / total_area : 0.0);
+  }
   pm.pairs = layout.pairs;
   for (const auto& [i, j] : pm.pairs) pm.angle_deg.push_back(angle_between(normal[i], normal[j]));
   pm.adjacent_pairs = int(pm.pairs.size());
@@ -190,6 +197,8 @@ void compare_planes(const PlaneMeasures& before, const PlaneMeasures& after, Cha
     c.mean_abs_angle_change_deg += std::abs(d) / double(n);
     c.max_abs_angle_change_deg = std::max(c.max_abs_angle_change_deg, std::abs(d));
   }
+  for (size_t r = 0; r < before.normal.size(); ++r)
+    c.plane_rotation_deg.push_back(angle_between(before.normal[r], after.normal[r]));
 }
 
 void compare_positions(const MatrixX3d& V, const MatrixX3d& R, double diagonal, ChangeMeasures& c) {
@@ -346,6 +355,15 @@ json change_json(const Measurements& m) {
                    {"max_abs_angle_change_deg", c.max_abs_angle_change_deg},
                    {"flatness_before", m.reference->planes->flatness_rms},
                    {"flatness_after", m.mesh.planes->flatness_rms}};
+  if (m.mesh.planes) {
+    json regions = json::array();  // per plane: label, share of the area, rotation
+    const PlaneMeasures& p = *m.reference->planes;
+    for (size_t r = 0; r < p.ids.size(); ++r)
+      regions.push_back({{"label", p.ids[r]},
+                         {"area_share", p.area_share[r]},
+                         {"rotation_deg", c.plane_rotation_deg[r]}});
+    j["planes"]["regions"] = regions;
+  }
   j["displacement"] = {{"rms", c.displacement_rms}, {"max", c.displacement_max}};
   j["flipped"] = {{"faces", c.flipped},
                   {"well_shaped", c.flipped_well_shaped},

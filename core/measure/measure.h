@@ -31,6 +31,9 @@ struct PlaneMeasures {
   double flatness_rms = 0;    // RMS distance of region vertices to their plane / diagonal
   std::vector<std::array<int, 2>> pairs;  // the adjacent label pairs, i < j
   std::vector<double> angle_deg;          // per pair
+  std::vector<int> ids;                   // the labels, sorted
+  std::vector<Vec3> normal;               // per label: unit plane normal (Eq. 1)
+  std::vector<double> area_share;         // per label: its share of the labelled area
 };
 
 // What one mesh measures.
@@ -47,6 +50,7 @@ struct ChangeMeasures {
   std::map<std::string, double> eye_socket;  // relative: after / before - 1
   std::vector<double> lanteri;  // |d' - d| / d for distances; displacement / mean distance
   double mean_angle_change_deg = 0, mean_abs_angle_change_deg = 0, max_abs_angle_change_deg = 0;
+  std::vector<double> plane_rotation_deg;  // per label: how far its plane's normal turned
   double displacement_rms = 0, displacement_max = 0;  // relative to the reference's diagonal
   int flipped = 0;              // faces whose normal turned more than 90 degrees
   int flipped_well_shaped = 0;  // of those, well-shaped on the reference

@@ -165,6 +165,13 @@ def test_change_from_a_reference_matches_numpy(scan):
     assert abs(change["planes"]["mean_abs_angle_change_deg"] - np.abs(a1 - a0).mean()) < 1e-6
     assert abs(change["planes"]["flatness_before"] - flat0 / diag) < 1e-9
     assert abs(change["planes"]["flatness_after"] - flat1 / diag) < 1e-9
+    for region in change["planes"]["regions"]:  # each plane's rotation, by Eq. 1 on both
+        r = region["label"]
+        n0, n1 = (normals(V)[labels == r].sum(0) for V in (V0, V1))
+        expected = np.degrees(np.arccos(np.clip(n0 @ n1 / np.linalg.norm(n0) / np.linalg.norm(n1),
+                                                -1, 1)))
+        assert abs(region["rotation_deg"] - expected) < 1e-6
+    assert abs(sum(r["area_share"] for r in change["planes"]["regions"]) - 1) < 1e-12
 
 
 def test_the_reference_itself_changes_nothing(head_scan):
