@@ -135,7 +135,8 @@ Renders render_pictures(const ReportInput& in, const Views& views) {
   const std::string blender = find_blender(why);
   const std::string script = blender.empty() ? "" : find_render_script(why);
   if (blender.empty() || script.empty()) {
-    r.note = "No pictures: " + why + ". Install Blender (3.4 or later) and run again.";
+    r.note = "No pictures: " + why + "." +
+             (blender.empty() ? " Install Blender (3.4 or later) and run again." : "");
     return r;
   }
   const auto t = std::chrono::steady_clock::now();
