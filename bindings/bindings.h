@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "look_json.h"
 #include "mesh/mesh.h"
 
 namespace lanteri::bindings {
@@ -19,5 +20,9 @@ void bind_mesh(py::module_& m);
 void bind_regions(py::module_& m);
 void bind_stylizer(py::module_& m);
 void bind_measure(py::module_& m);
+void bind_look(py::module_& m);
+
+// A Python value (dict, list, number, bool, str, None, numpy scalar) as JSON, NaN kept as NaN.
+nlohmann::ordered_json to_json(py::handle h);
 
 }  // namespace lanteri::bindings

@@ -6,5 +6,6 @@ PYBIND11_MODULE(_core, m) {
   lanteri::bindings::bind_mesh(m);
   lanteri::bindings::bind_regions(m);
   lanteri::bindings::bind_stylizer(m);
+  lanteri::bindings::bind_look(m);
   lanteri::bindings::bind_measure(m);
 }

@@ -406,8 +406,10 @@ std::string html_page(const ReportInput& in, const json& m, const Renders& rende
     << "</style></head><body><main>\n<h1>" << escape(fs::path(in.input).filename().string())
     << ": before and after</h1>\n"
     << "<p class=\"sub\">Sculptural stylization with the look <span class=\"look\">"
-    << escape(in.look) << "</span> &middot; " << in.summary.value("vertices", 0) << " vertices, "
-    << in.summary.value("regions", 0) << " planes</p>\n";
+    << escape(in.look) << "</span> "
+    << (in.look_description.empty() ? "" : escape(in.look_description) + " ") << "&middot; "
+    << in.summary.value("vertices", 0) << " vertices, " << in.summary.value("regions", 0)
+    << " planes</p>\n";
   html_summary(h, m);
   html_hero(h, renders);
   html_eye_sockets(h, m);

@@ -13,6 +13,7 @@ struct ReportInput {
   std::string dir;                    // the folder to write (made if absent)
   std::string input;                  // INPUT as given on the command line
   std::string look;                   // the look's name: a preset, a params file, or the flags
+  std::string look_description;       // one line, may be empty
   std::string command_line;           // how the report was made
   int size = 800;                     // render width and height in pixels
   const MatrixX3d* before = nullptr;  // V  #V by 3 input positions

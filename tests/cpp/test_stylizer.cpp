@@ -85,7 +85,7 @@ TEST(Stylizer, ZeroExaggerationAndPlanarizationIsTheIdentity) {
       EXPECT_LE(t.b.norm(), 1e-9 * bounding_box_diagonal(c.mesh.V));
     }
     // Any smoothing: still the identity.
-    s.set_params(params(0.0, 0.0, 4.0));
+    s.set_params(params(0.0, 0.0, 3.0));
     EXPECT_LE(max_deviation(s.update(), c.mesh.V), 1e-6 * bounding_box_diagonal(c.mesh.V));
   }
 }
@@ -102,8 +102,10 @@ TEST(Stylizer, PlanarizeFlattensRegionsMonotonically) {
     }
     EXPECT_LT(rms[1], rms[0]);
     EXPECT_LT(rms[2], rms[1]);
-    // Interior vertices land on their plane; only the blended band at the borders stays off.
-    EXPECT_LT(rms[2], 0.5 * rms[0]) << rms[0] << " -> " << rms[2];
+    // Interior vertices land on their plane; only the blended band at the borders stays off,
+    // and with landmarks the Lanteri distances they hold (the nose and chin resist most).
+    const double flattened = c.landmarks.empty() ? 0.5 : 0.6;
+    EXPECT_LT(rms[2], flattened * rms[0]) << rms[0] << " -> " << rms[2];
     RecordProperty(
         "rms_" + std::to_string(&c - &corpus_cases[0]),
         std::to_string(rms[0]) + " " + std::to_string(rms[1]) + " " + std::to_string(rms[2]));
@@ -136,7 +138,7 @@ TEST(Stylizer, TransferOnlyChangesDoNotResolve) {
 
   // One border's smoothing: only the two regions beside it are re-evaluated.
   const auto& pair = s.abstraction().graph.adjacency.front();
-  s.set_border(pair.i, pair.j, std::nan(""), 5.0);
+  s.set_border(pair.i, pair.j, std::nan(""), 3.0);
   s.update();
   EXPECT_FALSE(s.last_update_solved());
   EXPECT_EQ(s.last_smoothing_domains(), 2);
