@@ -19,6 +19,7 @@ using FRef = Eigen::Ref<const MatrixX3i>;
 void bind_mesh(py::module_& m);
 void bind_regions(py::module_& m);
 void bind_stylizer(py::module_& m);
+void bind_measure(py::module_& m);
 void bind_look(py::module_& m);
 
 // A Python value (dict, list, number, bool, str, None, numpy scalar) as JSON, NaN kept as NaN.

@@ -9,22 +9,19 @@
 #include <vector>
 
 #include "abstraction/abstraction.h"
+#include "cli_common.h"
 #include "mesh/builtin.h"
 #include "mesh/mesh.h"
 #include "regions/template_fit.h"
 #include "regions/vsa.h"
+#include "report.h"
 #include "stylizer.h"
 
 using json = nlohmann::json;
 using namespace lanteri;
+using namespace lanteri::cli;
 
 namespace {
-
-constexpr int kUsage = 2, kInput = 3, kInternal = 4;
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 const char* kMainHelp = R"(lanteri - sculptural stylization of 3D head scans
 
@@ -33,6 +30,7 @@ usage: lanteri COMMAND [options]
 commands:
   segment   split a mesh into sculptor's planes (face template or VSA) and write the regions
   stylize   exaggerate the planes of a mesh and write the stylized mesh
+  measure   eye-socket depth, Lanteri measurements, and what a stylization changed
   presets   list the built-in looks (`--preset NAME` of stylize); --json for JSON
   help      this text; `lanteri COMMAND --help` documents a command
 
@@ -70,7 +68,7 @@ Stylizes INPUT (same vertices in the same order, same faces): exaggerates the an
 its regions, optionally flattens them, and keeps Lanteri's caliper measurements.
 
 options:
-  -o, --output OUT         .ply or .obj (required)
+  -o, --output OUT         .ply or .obj (required, unless --report gives DIR/stylized.ply)
   --labels FILE.json       region labels ({"labels": [...]} as written by segment)
   --method M               segment here instead: template (the face template; its landmarks
                            feed the Lanteri constraints) or vsa (default when --labels is absent)
@@ -88,6 +86,9 @@ options:
   --params FILE.json       a saved look: every global, per-border and per-region control
                            (flags given on the command line win; not with --preset)
   --save-params FILE.json  write the look used, to re-apply to other scans
+  --report DIR             write DIR/report.html and report.json: before/after pictures
+                           (Blender, where installed) and measurements (see `lanteri measure`)
+  --report-size PX         picture size in the report (default 800)
   --json                   print one JSON summary on stdout
   -h, --help               this text
 )";
@@ -107,6 +108,8 @@ struct Args {
   unsigned seed = 0;
   bool json = false, help = false, no_lanteri = false;
   std::map<std::string, double> numbers;  // explicit --exaggeration etc.
+  std::string report_dir, command_line;
+  int report_size = 800;
 };
 
 double parse_number(const std::string& flag, const std::string& text) {
@@ -164,6 +167,10 @@ Args parse(int argc, char** argv) {
       a.preset = value();
     else if (arg == "--save-params" && a.command == "stylize")
       a.params_out = value();
+    else if (arg == "--report" && a.command == "stylize")
+      a.report_dir = value();
+    else if (arg == "--report-size" && a.command == "stylize")
+      a.report_size = int(parse_number(arg, value()));
     else if (arg == "--no-lanteri" && a.command == "stylize")
       a.no_lanteri = true;
     else if ((arg == "--exaggeration" || arg == "--planarize" || arg == "--smoothing") &&
@@ -182,9 +189,13 @@ Args parse(int argc, char** argv) {
   if (a.command == "presets" && !a.input.empty())
     throw UsageError("presets takes no INPUT; try `lanteri presets --help`");
   if (a.help || a.command == "presets") return a;
+  for (int i = 0; i < argc; ++i) a.command_line += (i ? " " : "") + std::string(argv[i]);
+  if (a.report_size < 64 || a.report_size > 4096)
+    throw UsageError("--report-size takes 64 to 4096 pixels");
   if (!a.preset.empty() && !a.params_in.empty())
     throw UsageError("--preset and --params both give a look: use one");
   if (a.input.empty()) throw UsageError("no INPUT mesh given");
+  if (a.output.empty() && !a.report_dir.empty()) a.output = report_mesh_path(a.report_dir);
   if (a.output.empty()) throw UsageError("no output given: add -o OUT.ply");
   if (a.method != "vsa" && a.method != "template")
     throw UsageError("--method must be template or vsa (got '" + a.method + "')");
@@ -192,16 +203,6 @@ Args parse(int argc, char** argv) {
       !(a.landmarks.empty() && a.landmarks_out.empty()))
     throw UsageError("--landmarks and --landmarks-out need --method template");
   return a;
-}
-
-json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open '" + path + "'");
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError("'" + path + "' is not valid JSON: " + e.what());
-  }
 }
 
 struct Loaded {
@@ -230,23 +231,6 @@ Loaded load_input(const std::string& input) {
   }
   l.mesh = load_mesh(input);
   return l;
-}
-
-std::vector<int> read_labels(const std::string& path, int faces) {
-  const json j = read_json(path);
-  const json& list = j.is_array() ? j : j.value("labels", json());
-  if (!list.is_array())
-    throw InputError("'" + path + "' has no \"labels\" list (one int per face)");
-  std::vector<int> labels;
-  labels.reserve(list.size());
-  for (const auto& x : list) {
-    if (!x.is_number_integer()) throw InputError("'" + path + "': labels must be integers");
-    labels.push_back(x.get<int>());
-  }
-  if (int(labels.size()) != faces)
-    throw InputError("'" + path + "' has " + std::to_string(labels.size()) +
-                     " labels but the mesh has " + std::to_string(faces) + " (triangulated) faces");
-  return labels;
 }
 
 // {"nose_tip": [x, y, z], ...} -> points, names checked.
@@ -418,6 +402,15 @@ int run_presets(const Args& a) {
   return 0;
 }
 
+// The look's name on the report: the preset or look file, and whether flags changed it.
+std::string report_look_name(const Args& a) {
+  const std::string base = !a.preset.empty()      ? a.preset
+                           : !a.params_in.empty() ? a.params_in
+                                                  : std::string("default");
+  const bool adjusted = !a.numbers.empty() || a.no_lanteri;
+  return base + (adjusted ? " + flags" : "");
+}
+
 int run_stylize(const Args& a) {
   const Look look = look_from_args(a);  // a bad look fails before any work
   json seconds;
@@ -455,18 +448,7 @@ int run_stylize(const Args& a) {
     landmarks.clear();
     for (const auto& l : found) landmarks[l.name] = Landmark{l.name, -1, l.face, l.barycentric};
   } else if (!a.landmarks.empty()) {
-    landmarks.clear();
-    const json j = read_json(a.landmarks);
-    if (!j.is_object())
-      throw InputError("'" + a.landmarks + "' must map landmark names to [x, y, z]");
-    for (const auto& [name, value] : j.items()) {
-      const auto& known = landmark_names();
-      if (std::find(known.begin(), known.end(), name) == known.end())
-        throw InputError("unknown landmark '" + name + "' in '" + a.landmarks + "'");
-      if (!value.is_array() || value.size() != 3)
-        throw InputError("landmark '" + name + "' must be [x, y, z]");
-      landmarks[name] = landmark_from_point(m.V, m.F, name, Vec3(value[0], value[1], value[2]));
-    }
+    landmarks = read_landmarks(a.landmarks, m.V, m.F);
   }
 
   t = Clock::now();
@@ -494,6 +476,24 @@ int run_stylize(const Args& a) {
   json measures = json::object();
   const auto changes = stylizer.measure_changes(out_d);
   for (size_t i = 0; i < changes.size(); ++i) measures[stylizer.measures()[i].label()] = changes[i];
+  if (!a.report_dir.empty())
+    write_report({a.report_dir,
+                  a.input,
+                  report_look_name(a),
+                  look.description,
+                  a.command_line,
+                  a.report_size,
+                  &m.V,
+                  &out_d,
+                  &m.F,
+                  &labels,
+                  &landmarks,
+                  json::parse(look_to_json(look)),
+                  {{"vertices", m.V.rows()},
+                   {"regions", stylizer.abstraction().graph.region_count},
+                   {"anchors", stylizer.abstraction().anchor_vertex.size()},
+                   {"solver_iterations", solve.iterations}},
+                  seconds});
   if (a.json) {
     json j;
     j["vertices"] = m.V.rows();
@@ -538,6 +538,7 @@ int run_stylize(const Args& a) {
 
 int main(int argc, char** argv) {
   try {
+    if (argc >= 2 && std::string(argv[1]) == "measure") return run_measure(argc, argv);
     const Args a = parse(argc, argv);
     if (a.help) {
       std::cout << (a.command == "segment"   ? kSegmentHelp

@@ -29,6 +29,7 @@ try:
         face_template,
         fit_template,
         load_mesh,
+        measure,
         save_mesh,
         segment_vsa,
     )
@@ -55,6 +56,7 @@ try:
         "face_template",
         "fit_template",
         "load_mesh",
+        "measure",
         "save_mesh",
         "segment_vsa",
         "BORDER_CONTROLS",
