@@ -54,3 +54,13 @@ def key_coords(obj, name):
 def evaluated_coords(obj):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     return coords(obj.evaluated_get(depsgraph).data)
+
+
+def blender_command(script, *args):
+    """The command that runs ``script`` in a fresh Blender like this one: the Blender binary
+    (``-b --factory-startup``), or, for the ``bpy`` module from the package index, this Python
+    (whose script imports bpy itself)."""
+    if bpy.app.binary_path and os.path.basename(bpy.app.binary_path).startswith("blender"):
+        return [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1",
+                "--python", str(script), "--", *args]
+    return [sys.executable, str(script), *args]

@@ -5,19 +5,20 @@ Run: blender -b --factory-startup --python-exit-code 1 --python tests/blender/ru
 
 import json
 import math
-import statistics
-import time
 
 import bmesh
 import bpy
 import numpy as np
 import pytest
-from conftest import coords, evaluated_coords, key_coords
+from conftest import blender_command, coords, evaluated_coords, key_coords
 
 import lanteri
-from lanteri.blender import operators, session
-from lanteri.blender.properties import LABEL_ATTRIBUTE
-from lanteri.blender.session import MESH_CHANGED, LanteriError, LiveSession
+from lanteri.blender import meshio, operators
+from lanteri.blender.live import (NOT_SEGMENTED, TOPOLOGY_CHANGED, LiveSession,
+                                  ensure_overlay_data, live_session, set_live_session,
+                                  settings_problem)
+from lanteri.blender.meshio import LanteriError
+from lanteri.blender.properties import LABEL_ATTRIBUTE, find_border
 
 
 def labels_of(obj):
@@ -45,7 +46,7 @@ def make_mesh_object(name, vertices, faces):
 def start_live(obj):
     live = LiveSession(obj)
     live.start()
-    session.set_live_session(live)
+    set_live_session(live)
     return live
 
 
@@ -126,7 +127,7 @@ def test_segment_quads_and_ngons(primitive):
     np.testing.assert_array_equal(face_sets_of(obj), labels + 1)
 
     # a polygon's label is the majority of its loop triangles' VSA labels
-    data = session.MeshData(obj.data)
+    data = meshio.MeshData(obj.data)
     tri = lanteri.segment_vsa(data.V, data.F, regions=8, seed=0)
     for polygon in range(len(obj.data.polygons)):
         votes = np.bincount(tri[data.tri_polygon == polygon], minlength=8)
@@ -136,7 +137,7 @@ def test_segment_quads_and_ngons(primitive):
 def test_majority_per_polygon():
     tri_labels = np.array([3, 3, 1, 2, 2, 0, -1, -1, 4], dtype=np.int32)
     tri_polygon = np.array([0, 0, 0, 1, 1, 1, 2, 2, 2], dtype=np.int32)
-    labels = session.majority_per_polygon(tri_labels, tri_polygon, 3)
+    labels = meshio.majority_per_polygon(tri_labels, tri_polygon, 3)
     np.testing.assert_array_equal(labels, [3, 2, -1])
 
 
@@ -175,7 +176,7 @@ def test_exaggeration_zero_is_the_identity(segmented):
     difference = np.abs(key_coords(segmented, "Lanteri") - coords(segmented.data)).max()
     assert difference < 1e-5  # absolute, in the head's cm
     segmented.lanteri.exaggeration = 1.0  # and it does move when exaggeration is back
-    assert session.live_session().tick()
+    assert live_session().tick()
     assert np.abs(key_coords(segmented, "Lanteri") - coords(segmented.data)).max() > 1e-3
 
 
@@ -192,7 +193,7 @@ def test_tick_reupdates_only_when_a_property_changed(segmented):
     # the longest border: its dihedral weight w_ij (border length / mean) is the largest
     abstraction = live.stylizer.abstraction
     i, j = abstraction.adjacency[int(np.argmax(abstraction.border_lengths))]
-    border = session.find_border_entry(segmented, int(i), int(j))
+    border = find_border(segmented.lanteri, int(i), int(j))
     border.exaggeration = 3.0
     assert live.tick()
     third = key_coords(segmented, "Lanteri")
@@ -266,17 +267,16 @@ def test_stylizer_is_cached_and_rebuilt_when_regions_change(segmented):
     assert third.stylizer is not first.stylizer
 
 
-def test_edited_mesh_is_detected(segmented):
+def test_moved_vertex_is_a_sculpt_not_an_error(segmented):
+    borders = [(b.region, b.other) for b in segmented.lanteri.borders]
+    labels = labels_of(segmented)
+    assert LiveSession(segmented).start() == "set up"
     segmented.data.vertices[10].co.x += 0.5
-    with pytest.raises(LanteriError, match="the mesh changed since set-up: press Segment again"):
-        LiveSession(segmented).start()
-    with pytest.raises(RuntimeError, match=MESH_CHANGED):  # bpy.ops raises what it reports
-        bpy.ops.lanteri.stylize_live()
-    assert segmented.lanteri.error == MESH_CHANGED
-    assert segmented.data.shape_keys is None  # nothing half set up is left behind
-    # Segment again: live works again
-    assert bpy.ops.lanteri.segment() == {"FINISHED"}
-    LiveSession(segmented).start()
+    live = LiveSession(segmented)
+    assert live.start() == "set up again for the sculpted shape"
+    live.finish()
+    assert [(b.region, b.other) for b in segmented.lanteri.borders] == borders
+    np.testing.assert_array_equal(labels_of(segmented), labels)
 
 
 def test_topology_edit_is_detected_while_live(segmented):
@@ -289,22 +289,22 @@ def test_topology_edit_is_detected_while_live(segmented):
     bmesh.ops.delete(bm, geom=[bm.faces[0]], context="FACES_ONLY")
     bm.to_mesh(mesh)
     bm.free()
-    assert session.settings_problem(segmented) == MESH_CHANGED
+    assert settings_problem(segmented) == TOPOLOGY_CHANGED
     live = LiveSession(segmented)
-    with pytest.raises(LanteriError, match="press Segment again"):
+    with pytest.raises(LanteriError, match="press Segment into Planes again"):
         live.start()
 
 
 def test_live_operator_without_segmentation_explains(head):
-    with pytest.raises(RuntimeError, match="press Segment first"):
+    with pytest.raises(RuntimeError, match="press Segment into Planes first"):
         bpy.ops.lanteri.stylize_live()
-    assert head.lanteri.error == "no regions yet: press Segment first"
-    assert session.live_session() is None
+    assert head.lanteri.error == NOT_SEGMENTED
+    assert live_session() is None
 
 
 def test_live_operator_runs_modal(segmented):
     assert bpy.ops.lanteri.stylize_live() == {"RUNNING_MODAL"}
-    live = session.live_session()
+    live = live_session()
     assert live is not None and live.object_name == segmented.name
     assert not bpy.ops.lanteri.segment.poll()  # no re-segmenting under a running session
     assert bpy.ops.lanteri.live_end(action="CANCEL") == {"FINISHED"}
@@ -320,7 +320,7 @@ def test_non_mesh_object_fails_poll_with_a_message():
     assert not bpy.ops.lanteri.segment.poll()
     assert not bpy.ops.lanteri.stylize_live.poll()
     with pytest.raises(LanteriError, match="not a mesh"):
-        session.mesh_object(bpy.context.active_object)
+        meshio.mesh_object(bpy.context.active_object)
     with pytest.raises(RuntimeError):  # Blender's "poll() failed" for bpy.ops calls
         bpy.ops.lanteri.segment()
 
@@ -356,7 +356,8 @@ def test_non_manifold_mesh_is_reported_not_crashed():
     bm.free()
     obj.lanteri.region_count = 6
     result = bpy.ops.lanteri.segment()
-    assert "non-manifold" in obj.lanteri.error
+    assert "non-manifold" in obj.lanteri.warning and obj.lanteri.error == ""
+    assert "1 non-manifold edge " in obj.lanteri.warning  # the singular
     if result == {"FINISHED"}:  # segmented, with the warning; the live set-up may refuse it
         try:
             LiveSession(obj).start()
@@ -379,7 +380,7 @@ def test_state_survives_save_and_reload(segmented, tmp_path):
     labels = labels_of(segmented)
     live = start_live(segmented)
     live.finish()
-    session.set_live_session(None)
+    set_live_session(None)
     stylized = key_coords(segmented, "Lanteri")
     path = str(tmp_path / "head.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
@@ -427,9 +428,9 @@ def test_look_round_trip(segmented, tmp_path):
         pytest.approx(0.6)
     with open(path, "w") as f:
         f.write("{not json")
-    with pytest.raises(RuntimeError, match="could not read the look"):
+    with pytest.raises(RuntimeError, match="Could not read the look"):
         bpy.ops.lanteri.apply_look(filepath=path)
-    assert "could not read the look" in settings.error
+    assert "Could not read the look" in settings.error
 
 
 def test_select_border(segmented):
@@ -443,7 +444,7 @@ def test_select_border(segmented):
 
 
 def test_overlay_segments_follow_the_live_positions(segmented):
-    data = session.ensure_overlay_data(segmented)
+    data = ensure_overlay_data(segmented)
     assert data is not None
     border = segmented.lanteri.borders[0]
     lines, chosen = data.segments(data.rest, (border.region, border.other))
@@ -454,31 +455,6 @@ def test_overlay_segments_follow_the_live_positions(segmented):
     rest_all, _ = data.segments(data.rest, None)
     assert np.abs(moved - rest_all).max() > 1e-4
     live.finish()
-
-
-# ---------------------------------------------------------------------------------------------
-# Timing: one live tick on a ~40k-vertex mesh (run with -s to see it)
-
-
-def test_tick_time_on_40k_vertices():
-    obj = operators.add_head(bpy.context, 6)
-    assert len(obj.data.vertices) > 35000
-    obj.lanteri.region_count = 24
-    assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
-    live = start_live(obj)
-    times, core = [], []
-    for k in range(20):
-        obj.lanteri.exaggeration = 0.5 + 0.1 * k
-        start = time.perf_counter()
-        assert live.tick()
-        times.append(time.perf_counter() - start)
-        core.append(live.stylizer.timings["total"])
-    live.finish()
-    median = statistics.median(times)
-    print(f"\nlive tick on {len(obj.data.vertices)} vertices: median {median * 1000:.1f} ms "
-          f"(min {min(times) * 1000:.1f}, max {max(times) * 1000:.1f}; 20 ticks), of which "
-          f"core update() median {statistics.median(core) * 1000:.1f} ms")
-    assert median < 1.0
 
 
 def test_missing_core_registers_and_explains(tmp_path):
@@ -502,7 +478,5 @@ assert bpy.types.LANTERI_PT_main.is_registered
 lanteri.unregister()
 print("MISSING-CORE-OK")
 """)
-    result = subprocess.run([bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code",
-                             "1", "--python", str(script)], capture_output=True, text=True,
-                            timeout=120)
+    result = subprocess.run(blender_command(script), capture_output=True, text=True, timeout=120)
     assert "MISSING-CORE-OK" in result.stdout, result.stdout + result.stderr

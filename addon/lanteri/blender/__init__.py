@@ -1,28 +1,40 @@
 """Everything of Lanteri that imports ``bpy`` (the glTF add-on's ``blender/`` side of the split).
 
     properties  state on the Object (saved in the .blend)
-    session     Blender meshes in and out of the core; the live session behind the modal operator
-    operators   segment, stylize live, select border, looks
-    overlay     region borders and anchors drawn in the viewport (gpu module)
-    panels      the sidebar tab "Lanteri"
+    core        the native core, and the one message for when it is missing
+    meshio      Blender meshes in and out of the core: arrays, regions, landmarks
+    regions     segmentation into planes (prepare / compute in a worker / store)
+    live        the live session, the set-up cache, what the overlay draws
+    looks       every control as one look dict (the CLI's --params format), validated
+    jobs        slow steps in a worker thread, polled by a modal timer
+    operators   add head, segment, stylize (live or once), borders, looks, before/after
+    overlay     borders, anchors and plane colours drawn in the viewport (gpu module)
+    turntable   a camera orbit and lights, rendering a before/after turntable (scene level)
+    panels      the sidebar tab "Lanteri"; menus: Object > Lanteri, Add > Mesh
     compat      every Blender-version difference
 """
 
 import bpy
 
-from . import operators, overlay, panels, properties, session
+from . import live, menus, operators, overlay, panels, properties, turntable
 
-CLASSES = properties.CLASSES + operators.CLASSES + panels.CLASSES
+CLASSES = (properties.CLASSES + turntable.PROPERTY_CLASSES + operators.CLASSES
+           + turntable.CLASSES + menus.CLASSES + panels.CLASSES + turntable.PANEL_CLASSES)
 
 
 def _end_live_session():
-    """Cancels a live session (restoring its shape key) and drops every cached Stylizer."""
-    live = session.live_session()
-    if live is not None:
-        live.request = "cancel"
-        live.cancel()
-        session.set_live_session(None)
-    session.forget()
+    """Cancels a live session (restoring its shape keys and sliders) and drops every cached
+    Stylizer."""
+    session = live.live_session()
+    if session is not None:
+        session.request = "cancel"
+        try:
+            session.cancel()
+        finally:
+            live.set_live_session(None)
+            session.remove_timer()
+    live.forget()
+    overlay.forget()
 
 
 @bpy.app.handlers.persistent
@@ -31,19 +43,39 @@ def _on_load_pre(*_args):
     _end_live_session()
 
 
+@bpy.app.handlers.persistent
+def _on_undo_pre(*_args):
+    """Undo or redo while live: the session ends without touching the data the undo replaces
+    (the undo step already holds the shape keys and sliders as they were)."""
+    session = live.live_session()
+    if session is not None:
+        session.abandon()
+        session.request = "cancel"
+
+
+_HANDLERS = (("load_pre", _on_load_pre), ("undo_pre", _on_undo_pre), ("redo_pre", _on_undo_pre))
+
+
 def register():
     for cls in CLASSES:
         bpy.utils.register_class(cls)
     properties.register()
+    turntable.register()
+    menus.register()
     overlay.register()
-    bpy.app.handlers.load_pre.append(_on_load_pre)
+    for name, handler in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(handler)
 
 
 def unregister():
-    if _on_load_pre in bpy.app.handlers.load_pre:
-        bpy.app.handlers.load_pre.remove(_on_load_pre)
+    for name, handler in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if handler in handlers:
+            handlers.remove(handler)
     _end_live_session()
     overlay.unregister()
+    menus.unregister()
+    turntable.unregister()
     properties.unregister()
     for cls in reversed(CLASSES):
         bpy.utils.unregister_class(cls)

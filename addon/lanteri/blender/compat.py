@@ -114,3 +114,25 @@ def shade_smooth(mesh):
         mesh.shade_smooth()
     else:
         mesh.polygons.foreach_set("use_smooth", np.ones(len(mesh.polygons), dtype=bool))
+
+
+def render_engine(name):
+    """The render engine identifier for WORKBENCH / EEVEE / CYCLES: EEVEE is "BLENDER_EEVEE" in
+    3.x, "BLENDER_EEVEE_NEXT" in 4.2-4.5 and "BLENDER_EEVEE" again from 5.0."""
+    if name == "EEVEE":
+        return "BLENDER_EEVEE_NEXT" if (4, 2, 0) <= VERSION < (5, 0, 0) else "BLENDER_EEVEE"
+    return {"WORKBENCH": "BLENDER_WORKBENCH", "CYCLES": "CYCLES"}[name]
+
+
+def sequence_strips(scene):
+    """The top-level strips of ``scene``'s sequencer (``strips`` from 4.4, ``sequences`` before;
+    5.0 removed ``sequences``)."""
+    editor = scene.sequence_editor_create()
+    return editor.strips if hasattr(editor, "strips") else editor.sequences
+
+
+def status_bar_hint(context, text):
+    """Shows ``text`` in the status bar (None clears it)."""
+    workspace = getattr(context, "workspace", None)
+    if workspace is not None:
+        workspace.status_text_set(text)

@@ -1,17 +1,11 @@
-"""The sidebar panels of the 3D view, tab "Lanteri": Segment, Stylize, Border, Region."""
+"""The sidebar panels of the 3D view, tab "Lanteri": Segment, Stylize, Border, Plane, Turntable."""
 
 import bpy
 
-from . import compat, session
+from . import compat, core, live, looks, regions
 from .properties import active_border, active_region
 
 CATEGORY = "Lanteri"
-
-
-def _core_error():
-    from .. import CORE_ERROR
-
-    return CORE_ERROR
 
 
 def _wrapped(layout, text, icon="NONE", alert=False):
@@ -41,7 +35,7 @@ class _LanteriPanel:
     @classmethod
     def poll(cls, context):
         obj = context.active_object
-        return _core_error() is None and obj is not None and obj.type == "MESH"
+        return core.available() and obj is not None and obj.type == "MESH"
 
 
 class LANTERI_PT_main(bpy.types.Panel):
@@ -53,38 +47,40 @@ class LANTERI_PT_main(bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        error = _core_error()
-        if error is not None:
-            _wrapped(layout, "The native core of Lanteri could not be loaded (it is built for "
-                     "Python 3.11 on Linux x64):", icon="ERROR", alert=True)
-            _wrapped(layout, str(error), alert=True)
+        if not core.available():
+            _wrapped(layout, core.explanation(), icon="ERROR", alert=True)
             return
         obj = context.active_object
         if obj is None or obj.type != "MESH":
             layout.label(text="Select a mesh object", icon="INFO")
-            layout.operator("lanteri.add_head", icon="USER")
+            layout.operator("lanteri.add_head", text="Add Lanteri Head", icon="USER")
             return
         settings = obj.lanteri
-        live = session.live_session()
-        if live is not None:
+        session = live.live_session()
+        if session is not None:
             box = layout.box()
-            box.label(text=f"Live: {live.object_name}", icon="REC")
+            box.label(text=f"Live: {session.object_name}", icon="REC")
+            if session.ticks:
+                box.label(text=f"{session.last_tick_seconds * 1000:.0f} ms per update",
+                          icon="TIME")
             row = box.row(align=True)
             row.operator("lanteri.live_end", text="Keep", icon="CHECKMARK").action = "FINISH"
             row.operator("lanteri.live_end", text="Restore", icon="LOOP_BACK").action = "CANCEL"
-        problem = session.settings_problem(obj)
-        if problem and problem != "press Segment to find the regions":
+        problem = live.settings_problem(obj)
+        if problem and problem != live.NOT_SEGMENTED:
             _wrapped(layout, problem, icon="ERROR", alert=True)
         if settings.error:
-            _wrapped(layout, settings.error, icon="ERROR", alert=True)
-        if settings.status:
+            _wrapped(layout, settings.error, icon="CANCEL", alert=True)
+        if settings.warning:
+            _wrapped(layout, settings.warning, icon="ERROR")
+        if settings.status and session is None:
             _wrapped(layout, settings.status, icon="INFO")
         if obj.mode != "OBJECT":
             layout.label(text="Switch to Object Mode", icon="INFO")
 
 
 class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
-    bl_label = "Segment"
+    bl_label = "Planes"
     bl_parent_id = "LANTERI_PT_main"
 
     def draw(self, context):
@@ -92,13 +88,21 @@ class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
         settings = context.active_object.lanteri
         layout.use_property_split = True
         layout.use_property_decorate = False
+        layout.prop(settings, "method")
+        if settings.method == "TEMPLATE" and not regions.template_available():
+            _wrapped(layout, "The face template is not in this build yet: Geometry is used.",
+                     icon="INFO")
         column = layout.column(align=True)
+        column.active = regions.effective_method(settings) == "VSA"
         column.prop(settings, "region_count")
         column.prop(settings, "seed")
         layout.operator("lanteri.segment", icon="MOD_EXPLODE")
         if not compat.FACE_SETS_SHOWN_IN_SCULPT and settings.setup_faces >= 0:
-            _wrapped(layout, "Face sets are written; Sculpt Mode shows them from Blender 3.5",
-                     icon="INFO")
+            _wrapped(layout, "The planes are also stored as face sets; Blender 3.4 does not show "
+                     "face sets made by add-ons (3.5 and later do).", icon="INFO")
+        row = layout.row(align=True)
+        row.prop(settings, "show_overlay", toggle=True)
+        row.prop(settings, "show_regions", toggle=True)
 
 
 class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
@@ -114,24 +118,56 @@ class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
         column.prop(settings, "exaggeration", slider=True)
         column.prop(settings, "planarize", slider=True)
         column.prop(settings, "smoothing", slider=True)
+        layout.prop(settings, "vertex", slider=True)
         column = layout.column(align=True)
         column.prop(settings, "lanteri", toggle=True, icon="CON_DISTLIMIT")
         sub = column.row(align=True)
         sub.active = settings.lanteri
         sub.prop(settings, "lanteri_weight")
-        layout.prop(settings, "vertex", slider=True)
-        layout.prop(settings, "show_overlay")
-        live = session.live_session()
-        row = layout.row()
+        session = live.live_session()
+        row = layout.row(align=True)
         row.scale_y = 1.4
-        if live is None:
+        if session is None:
             row.operator("lanteri.stylize_live", icon="PLAY")
         else:
             row.enabled = False
-            row.operator("lanteri.stylize_live", text="Live…", icon="REC")
+            row.operator("lanteri.stylize_live", text="Live …", icon="REC")
+        row = layout.row(align=True)
+        row.operator("lanteri.update", icon="FILE_REFRESH")
+        block = live.result_key(obj)
+        if block is not None:
+            row.operator("lanteri.before_after", icon="HIDE_ON" if block.mute else "HIDE_OFF",
+                         depress=block.mute)
         row = layout.row(align=True)
         row.operator("lanteri.save_look", icon="EXPORT")
         row.operator("lanteri.apply_look", icon="IMPORT")
+        if looks.preset_names():
+            layout.menu("LANTERI_MT_presets", icon="PRESET")
+
+
+class LANTERI_PT_advanced(_LanteriPanel, bpy.types.Panel):
+    bl_label = "Advanced"
+    bl_parent_id = "LANTERI_PT_stylize"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.active_object.lanteri
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        column = layout.column(align=True)
+        for name in ("planarity", "area", "edge", "normal"):
+            column.prop(settings, name)
+
+
+class LANTERI_MT_presets(bpy.types.Menu):
+    bl_label = "Preset Looks"
+    bl_idname = "LANTERI_MT_presets"
+
+    def draw(self, context):
+        for name in looks.preset_names():
+            self.layout.operator("lanteri.apply_preset", text=name.replace("-", " ").title()
+                                 ).preset = name
 
 
 class LANTERI_UL_borders(bpy.types.UIList):
@@ -144,15 +180,15 @@ class LANTERI_UL_borders(bpy.types.UIList):
             split.prop(item, "exaggeration", text="", emboss=False)
         else:
             split.label(text="-")
-        split.label(text=f"s {item.smoothing:.1f}" if item.use_smoothing else "s -")
+        split.label(text=f"soft {item.smoothing:.1f}" if item.use_smoothing else "soft -")
 
 
 class LANTERI_UL_regions(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_property,
                   index=0, flt_flag=0):
         split = layout.split(factor=0.5, align=True)
-        split.label(text=f"Region {item.region}")
-        split.label(text=f"mu {item.planarize:.2f}" if item.use_planarize else "mu -")
+        split.label(text=f"Plane {item.region}")
+        split.label(text=f"flat {item.planarize:.2f}" if item.use_planarize else "flat -")
 
 
 class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
@@ -163,12 +199,12 @@ class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.active_object.lanteri
         if not settings.borders:
-            layout.label(text="Segment first", icon="INFO")
+            layout.label(text="Segment into planes first", icon="INFO")
             return
         row = layout.row()
         row.label(text="Border")
         row.label(text="Scale")
-        row.label(text="Smooth")
+        row.label(text="Softness")
         layout.template_list("LANTERI_UL_borders", "", settings, "borders", settings,
                              "active_border_index", rows=4)
         border = active_border(settings)
@@ -187,7 +223,7 @@ class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
 
 
 class LANTERI_PT_region(_LanteriPanel, bpy.types.Panel):
-    bl_label = "Region"
+    bl_label = "Plane"
     bl_parent_id = "LANTERI_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
 
@@ -195,7 +231,7 @@ class LANTERI_PT_region(_LanteriPanel, bpy.types.Panel):
         layout = self.layout
         settings = context.active_object.lanteri
         if not settings.regions:
-            layout.label(text="Segment first", icon="INFO")
+            layout.label(text="Segment into planes first", icon="INFO")
             return
         layout.template_list("LANTERI_UL_regions", "", settings, "regions", settings,
                              "active_region_index", rows=4)
@@ -212,9 +248,11 @@ class LANTERI_PT_region(_LanteriPanel, bpy.types.Panel):
 CLASSES = (
     LANTERI_UL_borders,
     LANTERI_UL_regions,
+    LANTERI_MT_presets,
     LANTERI_PT_main,
     LANTERI_PT_segment,
     LANTERI_PT_stylize,
+    LANTERI_PT_advanced,
     LANTERI_PT_border,
     LANTERI_PT_region,
 )

@@ -11,6 +11,7 @@ import bpy
 from bpy.props import (
     BoolProperty,
     CollectionProperty,
+    EnumProperty,
     FloatProperty,
     IntProperty,
     PointerProperty,
@@ -37,16 +38,17 @@ class LanteriBorderSettings(bpy.types.PropertyGroup):
 
     __annotations__ = {
         "region": IntProperty(
-            name="Region", description="First region of the border (i)", default=0
+            name="Region", description="First region of the border", default=0
         ),
         "other": IntProperty(
             name="Other Region",
-            description="Second region of the border (j); -1 = faces outside the stylized area",
+            description="Second region of the border; -1 = the faces outside the stylized area",
             default=-1,
         ),
         "exaggeration": FloatProperty(
             name="Exaggeration Scale",
-            description="Scale s_ij of this border's dihedral weight (1 = as the global setting)",
+            description="How much more (above 1) or less (below 1) this border's fold is "
+            "sharpened than the others (s_ij)",
             default=1.0,
             min=0.0,
             soft_max=3.0,
@@ -59,7 +61,8 @@ class LanteriBorderSettings(bpy.types.PropertyGroup):
         ),
         "smoothing": FloatProperty(
             name="Smoothing",
-            description="Blend width at this border (0 sharp, 1 default, 2 twice as wide)",
+            description="How soft the edge between the two planes is: 0 crisp, 1 as usual, "
+            "2 twice as wide (s)",
             default=1.0,
             min=0.0,
             max=SMOOTHING_MAX,
@@ -73,13 +76,14 @@ class LanteriRegionSettings(bpy.types.PropertyGroup):
     __annotations__ = {
         "region": IntProperty(name="Region", default=0),
         "use_planarize": BoolProperty(
-            name="Own Planarize",
-            description="Give this region its own planarization instead of the global one",
+            name="Own Flattening",
+            description="Give this plane its own flattening instead of the global one",
             default=False,
         ),
         "planarize": FloatProperty(
-            name="Planarize",
-            description="Planarization mu_r of this region: 0 keeps its relief, 1 flattens it",
+            name="Flatten",
+            description="How flat this plane is carved: 0 keeps its relief, 1 makes it a flat "
+            "facet (mu_r)",
             default=0.0,
             min=0.0,
             max=1.0,
@@ -88,19 +92,42 @@ class LanteriRegionSettings(bpy.types.PropertyGroup):
     }
 
 
+def _segment_methods(self, context):
+    from . import core
+
+    template = core.api is not None and hasattr(core.api, "fit_template")
+    return (
+        ("TEMPLATE", "Face Template",
+         "Fit a face template: the 32 planes of a sculptor's head, named"
+         + ("" if template else " (not available in this build)"), "USER", 0),
+        ("VSA", "Geometry",
+         "Split the surface where it bends most, into the chosen number of planes (VSA)",
+         "MOD_EXPLODE", 1),
+        ("FACE_SETS", "Face Sets", "Use the mesh's own face sets as the planes", "FACE_MAPS", 2),
+    )
+
+
 class LanteriObjectSettings(bpy.types.PropertyGroup):
-    # Segmentation (VSA)
     __annotations__ = {
+        # Segmentation
+        "method": EnumProperty(
+            name="Method",
+            description="How the head is split into planes",
+            items=_segment_methods,
+            default=0,
+        ),
         "region_count": IntProperty(
-            name="Regions",
-            description="Number of regions (sculptor's planes) that VSA finds",
+            name="Planes",
+            description="How many planes (regions) the geometry method looks for",
             default=24,
             min=2,
             soft_max=64,
             max=512,
         ),
         "seed": IntProperty(
-            name="Seed", description="Seed of the segmentation (same seed, same regions)",
+            name="Seed",
+            description="Another seed gives another, equally valid split; the same seed gives "
+            "the same split",
             default=0,
             min=0,
         ),
@@ -108,15 +135,16 @@ class LanteriObjectSettings(bpy.types.PropertyGroup):
         # Global stylization controls (paper Sec. 4.2-4.4)
         "exaggeration": FloatProperty(
             name="Exaggeration",
-            description="Exaggeration lambda_d of the angles between neighbouring regions",
+            description="How much the angles between neighbouring planes are sharpened: "
+            "0 gives the scan back (lambda_d)",
             default=1.0,
             min=0.0,
             max=EXAGGERATION_MAX,
             update=_redraw,
         ),
         "planarize": FloatProperty(
-            name="Planarize",
-            description="Planarization mu: 0 keeps each region's relief, 1 flattens it",
+            name="Flatten",
+            description="How flat each plane is carved: 0 keeps its relief, 1 makes facets (mu)",
             default=0.0,
             min=0.0,
             max=1.0,
@@ -124,25 +152,48 @@ class LanteriObjectSettings(bpy.types.PropertyGroup):
         ),
         "smoothing": FloatProperty(
             name="Smoothing",
-            description="Blend width across borders (0 sharp, 1 default, 2 twice as wide)",
+            description="How soft the edges between planes are: 0 crisp, 1 as usual, "
+            "2 twice as wide (s)",
             default=1.0,
             min=0.0,
             max=SMOOTHING_MAX,
         ),
         "lanteri": BoolProperty(
-            name="Lanteri Constraints",
-            description="Keep Lanteri's identity measurements (eye spacing, nose, chin ...)",
+            name="Keep Likeness",
+            description="Keep the measurements that make the person recognizable (eye spacing, "
+            "nose length, chin ...: Lanteri's calipers)",
             default=True,
         ),
         "lanteri_weight": FloatProperty(
-            name="Lanteri Weight", description="Weight of the Lanteri constraints (x lambda_v)",
+            name="Likeness Weight",
+            description="How firmly the likeness measurements are kept (x lambda_v)",
             default=10.0, min=0.0, soft_max=30.0, max=100.0,
         ),
         "vertex": FloatProperty(
             name="Stiffness",
-            description="How firmly the planes keep their place (lambda_v, paper default 60): "
-            "lower it for stronger exaggeration",
+            description="How firmly the planes keep their place: lower it for a stronger "
+            "exaggeration (lambda_v, paper default 60)",
             default=60.0, min=1.0, soft_min=5.0, soft_max=120.0, max=1000.0,
+        ),
+        "planarity": FloatProperty(
+            name="Plane Rigidity",
+            description="How flat each plane stays while the angles open (lambda_f)",
+            default=1.0, min=0.0, soft_max=10.0, max=1000.0,
+        ),
+        "area": FloatProperty(
+            name="Keep Areas",
+            description="How firmly each plane keeps its area (lambda_a)",
+            default=10.0, min=0.0, soft_max=100.0, max=10000.0,
+        ),
+        "edge": FloatProperty(
+            name="Keep Edges",
+            description="How firmly the edges between planes keep their length (lambda_e)",
+            default=4.0, min=0.0, soft_max=100.0, max=10000.0,
+        ),
+        "normal": FloatProperty(
+            name="Keep Facing",
+            description="How firmly each plane keeps facing the same way (lambda_n)",
+            default=1.0, min=0.0, soft_max=100.0, max=10000.0,
         ),
 
         # Local controls, filled by Segment (one entry per border / region)
@@ -153,18 +204,34 @@ class LanteriObjectSettings(bpy.types.PropertyGroup):
 
         "show_overlay": BoolProperty(
             name="Show Borders",
-            description="Draw the region borders and the abstracted mesh's anchors in the viewport",
+            description="Draw the borders between planes and the anchor points in the viewport",
             default=True,
             update=_redraw,
         ),
+        "show_regions": BoolProperty(
+            name="Show Planes",
+            description="Tint each plane with its own colour in the viewport (Object Mode too)",
+            default=False,
+            update=_redraw,
+        ),
 
-        # What the mesh looked like at Segment: the live session refuses a mesh edited since then.
+        # The shape key the result goes to ("Lanteri", or "Lanteri.001" if the basis is named so)
+        "shape_key": StringProperty(name="Result Shape Key", default="Lanteri"),
+        # What Lanteri last wrote into it: a hash of the positions and the look that made them,
+        # so a sculpt on the key is noticed and kept as its own layer instead of overwritten.
+        "written_hash": StringProperty(default=""),
+        "written_look": StringProperty(default=""),
+
+        # What the mesh looked like at Segment: same topology = same regions (a sculpt keeps
+        # them); a topology edit needs Segment again.
         "setup_vertices": IntProperty(default=-1),
         "setup_faces": IntProperty(default=-1),
-        "setup_hash": StringProperty(default=""),
+        "setup_topology": StringProperty(default=""),
+        "setup_hash": StringProperty(default=""),  # positions at set-up (before 0.2: all of it)
 
-        # Last message for the panel (errors are also reported to the status bar).
+        # Last message for the panel: status (info) and a warning or error.
         "status": StringProperty(default=""),
+        "warning": StringProperty(default=""),
         "error": StringProperty(default=""),
     }
 

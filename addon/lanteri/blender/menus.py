@@ -1,0 +1,42 @@
+"""Menu entries, so every operator is in a menu and F3 finds it: Object > Lanteri, and
+Add > Mesh > Lanteri Head."""
+
+import bpy
+
+
+class LANTERI_MT_object(bpy.types.Menu):
+    bl_label = "Lanteri"
+    bl_idname = "LANTERI_MT_object"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.operator("lanteri.segment", icon="MOD_EXPLODE")
+        layout.operator("lanteri.stylize_live", icon="PLAY")
+        layout.operator("lanteri.update", icon="FILE_REFRESH")
+        layout.operator("lanteri.before_after", icon="HIDE_OFF")
+        layout.separator()
+        layout.operator("lanteri.save_look", text="Save Look …", icon="EXPORT")
+        layout.operator("lanteri.apply_look", text="Apply Look …", icon="IMPORT")
+        layout.separator()
+        layout.operator("lanteri.turntable", text="Render Turntable …", icon="RENDER_ANIMATION")
+
+
+def _object_menu(self, context):
+    self.layout.menu(LANTERI_MT_object.bl_idname)
+
+
+def _add_menu(self, context):
+    self.layout.operator("lanteri.add_head", text="Lanteri Head", icon="USER")
+
+
+CLASSES = (LANTERI_MT_object,)
+
+
+def register():
+    bpy.types.VIEW3D_MT_object.append(_object_menu)
+    bpy.types.VIEW3D_MT_mesh_add.append(_add_menu)
+
+
+def unregister():
+    bpy.types.VIEW3D_MT_mesh_add.remove(_add_menu)
+    bpy.types.VIEW3D_MT_object.remove(_object_menu)

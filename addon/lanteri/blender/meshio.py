@@ -1,0 +1,126 @@
+"""Blender meshes in and out of the core: the base mesh as arrays, its regions and landmarks.
+
+The base mesh is ``mesh.vertices`` (no modifiers, no shape keys): it is only ever read here.
+"""
+
+import zlib
+
+import numpy as np
+
+from . import compat, core
+from .properties import LABEL_ATTRIBUTE
+
+LANDMARK_GROUP_PREFIX = "Lanteri: "
+
+
+class LanteriError(Exception):
+    """A user-facing problem; its text is shown in the panel and the status bar as it is."""
+
+
+def crc(array):
+    """A short hash of an array's bytes (hex string)."""
+    return "%08x" % zlib.crc32(np.ascontiguousarray(array).tobytes())
+
+
+class MeshData:
+    """The base mesh as the core wants it.
+
+    V             #V by 3 float64 vertex positions (mesh.vertices: the base, never a shape key)
+    F             #T by 3 int32 vertex indices of the loop triangles
+    tri_polygon   #T int32 polygon of each loop triangle
+    polygon_count #P polygons of the mesh
+    topology      (#V, #P, hash of F): what a sculpt keeps and a topology edit changes
+    shape         hash of the float32 positions: what a sculpt changes
+    """
+
+    def __init__(self, mesh):
+        vertex_count = len(mesh.vertices)
+        self.coords32 = base_coords(mesh)
+        self.V = self.coords32.reshape(-1, 3).astype(np.float64)
+        if hasattr(mesh, "calc_loop_triangles"):  # cached automatically in 4.x
+            mesh.calc_loop_triangles()
+        tri_count = len(mesh.loop_triangles)
+        F = np.empty(tri_count * 3, dtype=np.int32)
+        mesh.loop_triangles.foreach_get("vertices", F)
+        self.F = F.reshape(-1, 3)
+        self.tri_polygon = np.empty(tri_count, dtype=np.int32)
+        mesh.loop_triangles.foreach_get("polygon_index", self.tri_polygon)
+        self.polygon_count = len(mesh.polygons)
+        self.topology = (vertex_count, self.polygon_count, crc(self.F))
+        self.shape = crc(self.coords32)
+
+
+def base_coords(mesh):
+    """#V*3 float32 positions of the base mesh."""
+    co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    return co
+
+
+def mesh_object(obj):
+    """``obj`` if it is a mesh object Lanteri can work on; raises LanteriError otherwise."""
+    if obj is None:
+        raise LanteriError("Select a mesh object first.")
+    if obj.type != "MESH":
+        raise LanteriError(f"'{obj.name}' is a {obj.type.lower()}, not a mesh.")
+    if obj.mode != "OBJECT":
+        raise LanteriError("Switch to Object Mode first: Edit Mode keeps its edits to itself.")
+    return obj
+
+
+def read_mesh(obj):
+    mesh = mesh_object(obj).data
+    if len(mesh.vertices) == 0 or len(mesh.polygons) == 0:
+        raise LanteriError(f"The mesh '{mesh.name}' is empty: it has no faces.")
+    data = MeshData(mesh)
+    if len(data.F) == 0:
+        raise LanteriError(f"The mesh '{mesh.name}' has no faces to triangulate.")
+    return data
+
+
+def read_landmarks(obj):
+    """Landmarks {name: vertex} from vertex groups named "Lanteri: <landmark>" (one vertex each)."""
+    wanted = {}
+    for group in obj.vertex_groups:
+        if group.name.startswith(LANDMARK_GROUP_PREFIX):
+            name = group.name[len(LANDMARK_GROUP_PREFIX):]
+            if name in core.api.LANDMARK_NAMES:
+                wanted[group.index] = name
+    landmarks = {}
+    if not wanted:
+        return landmarks
+    for vertex in obj.data.vertices:
+        for membership in vertex.groups:
+            name = wanted.get(membership.group)
+            if name is not None and membership.weight > 0 and name not in landmarks:
+                landmarks[name] = vertex.index
+    return landmarks
+
+
+def write_landmarks(obj, landmarks):
+    for name, vertex in landmarks.items():
+        group_name = LANDMARK_GROUP_PREFIX + name
+        group = obj.vertex_groups.get(group_name) or obj.vertex_groups.new(name=group_name)
+        group.add([int(vertex)], 1.0, "REPLACE")
+
+
+def polygon_labels(obj):
+    """#P region per polygon from the ``lanteri_region`` face attribute, or None."""
+    return compat.int_face_attribute(obj.data, LABEL_ATTRIBUTE)
+
+
+def majority_per_polygon(tri_labels, tri_polygon, polygon_count):
+    """A polygon's region is the one most of its triangles belong to (ties: the lower region)."""
+    region_count = int(tri_labels.max()) + 2 if len(tri_labels) else 1
+    counts = np.zeros((polygon_count, region_count), dtype=np.int32)
+    np.add.at(counts, (tri_polygon, tri_labels + 1), 1)  # +1: column 0 holds -1 (outside)
+    return (counts.argmax(axis=1) - 1).astype(np.int32)
+
+
+def store_labels(obj, labels):
+    """Writes #P labels as the ``lanteri_region`` attribute and as face sets (label + 1)."""
+    mesh = obj.data
+    compat.new_int_face_attribute(mesh, LABEL_ATTRIBUTE).data.foreach_set("value", labels)
+    face_sets = compat.new_int_face_attribute(mesh, compat.FACE_SET_ATTRIBUTE)
+    face_sets.data.foreach_set("value", labels + 1)
+    mesh.update()

@@ -1,0 +1,120 @@
+"""Segmentation: the planes of the head, found by the core and stored on the mesh.
+
+In three steps so the slow middle one can run in a worker thread (``jobs.Job``):
+``prepare(obj)`` reads the base mesh (main thread), ``compute(request, job)`` runs the core (any
+thread, no ``bpy``), ``store(obj, request, result)`` writes the labels and the per-border and
+per-region entries (main thread).
+"""
+
+import numpy as np
+
+from . import compat, core, live, meshio
+from .meshio import LanteriError
+
+
+def template_available():
+    return core.api is not None and hasattr(core.api, "fit_template")
+
+
+def effective_method(settings):
+    """The method Segment will use: the face template falls back to geometry until it exists."""
+    if settings.method == "TEMPLATE" and not template_available():
+        return "VSA"
+    return settings.method
+
+
+class Request:
+    """What ``compute`` needs, read on the main thread."""
+
+    def __init__(self, obj):
+        settings = obj.lanteri
+        self.data = meshio.read_mesh(obj)
+        self.method = effective_method(settings)
+        self.region_count = settings.region_count
+        self.seed = settings.seed
+        self.face_sets = None
+        if self.method == "FACE_SETS":
+            face_sets = compat.int_face_attribute(obj.data, compat.FACE_SET_ATTRIBUTE)
+            if face_sets is None or len(np.unique(face_sets)) < 2:
+                raise LanteriError("The mesh has no face sets to use: paint some in Sculpt Mode "
+                                   "(or choose another method).")
+            self.face_sets = face_sets
+        self.landmarks = meshio.read_landmarks(obj)
+
+
+def prepare(obj):
+    return Request(obj)
+
+
+def compute(request, job=None):
+    """Labels per loop triangle and the abstraction; runs without ``bpy``."""
+    api = core.api
+    data = request.data
+    report = api.check_mesh(data.V, data.F)  # raises InputError for NaN, bad indices, ...
+    progress = job.report_progress if job is not None else None
+    landmarks = {}
+    fit_warning = None
+    if request.method == "TEMPLATE":
+        fit = api.fit_template(data.V, data.F, landmarks=request.landmarks or None,
+                               progress=progress)
+        tri_labels = np.asarray(fit.labels, dtype=np.int32)
+        landmarks = {name: int(value["vertex"]) for name, value in fit.landmarks.items()
+                     if value.get("vertex") is not None}
+        fit_warning = fit.fit.get("warning")
+    elif request.method == "FACE_SETS":
+        values, per_polygon = np.unique(request.face_sets, return_inverse=True)
+        tri_labels = per_polygon.astype(np.int32)[data.tri_polygon]
+    else:
+        if job is not None:
+            job.report_progress(0.1, "finding the planes")
+        tri_labels = api.segment_vsa(data.V, data.F, regions=request.region_count,
+                                     seed=request.seed)
+    if job is not None:
+        if job.cancelled:
+            return None
+        job.report_progress(0.7, "finding the borders")
+    labels = meshio.majority_per_polygon(tri_labels, data.tri_polygon, data.polygon_count)
+    abstraction = api.abstract(data.V, data.F, labels[data.tri_polygon])
+    warnings = list(report.get("warnings", [])) + list(abstraction.warnings)
+    if fit_warning:
+        warnings.append(fit_warning)
+    return {"labels": labels, "abstraction": abstraction, "warnings": warnings,
+            "landmarks": landmarks, "report": report}
+
+
+def store(obj, request, result):
+    """Writes the result of ``compute`` onto ``obj``; returns a summary dict."""
+    data, labels, abstraction = request.data, result["labels"], result["abstraction"]
+    if meshio.MeshData(obj.data).topology != data.topology:
+        raise LanteriError("The mesh changed while it was being segmented: segment it again.")
+    meshio.store_labels(obj, labels)
+    if result["landmarks"]:
+        meshio.write_landmarks(obj, result["landmarks"])
+
+    settings = obj.lanteri
+    settings.borders.clear()
+    for i, j in sorted({tuple(sorted(map(int, pair))) for pair in abstraction.adjacency}):
+        border = settings.borders.add()
+        border.region, border.other = i, j
+    if (labels < 0).any():  # borders with outside faces: smoothing only
+        for r in sorted({b.region for b in abstraction.borders if b.other == -1}):
+            border = settings.borders.add()
+            border.region, border.other = int(r), -1
+    settings.regions.clear()
+    for r in range(abstraction.region_count):
+        settings.regions.add().region = r
+    settings.active_border_index = 0
+    settings.active_region_index = 0
+    settings.setup_vertices, settings.setup_faces, settings.setup_topology = data.topology
+    settings.setup_hash = data.shape
+
+    live.forget(obj.name)
+    live.remember_overlay(obj, data, abstraction)
+    return {"regions": abstraction.region_count, "borders": len(settings.borders),
+            "warnings": result["warnings"], "report": result["report"]}
+
+
+def segment(obj):
+    """All three steps on the main thread (scripts, tests, ``bpy.ops.lanteri.segment()``)."""
+    request = prepare(obj)
+    return store(obj, request, compute(request))

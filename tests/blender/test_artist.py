@@ -1,0 +1,478 @@
+"""The add-on as an artist uses it: scripted operators, the modal loop's keys, sculpt round trips,
+work that must never be lost, looks, menus, the turntable and the release zip.
+
+Run: blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py -- -v
+"""
+
+import json
+import math
+import os
+import subprocess
+import types
+
+import bpy
+import numpy as np
+import pytest
+from conftest import blender_command, coords, evaluated_coords, key_coords
+
+from lanteri.blender import live, looks, menus, operators
+from lanteri.blender.live import LiveSession
+from lanteri.blender.meshio import LanteriError
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def key_names(obj):
+    keys = obj.data.shape_keys
+    return [] if keys is None else [k.name for k in keys.key_blocks]
+
+
+def set_base(obj, co):
+    """A sculpt of the base mesh as Sculpt Mode leaves it: the vertices and the basis key."""
+    obj.data.vertices.foreach_set("co", co)
+    keys = obj.data.shape_keys
+    if keys is not None:
+        keys.reference_key.data.foreach_set("co", co)
+    obj.data.update()
+
+
+def bump(obj, scale=0.3):
+    """A smooth bump over the nose side of the built-in head (cm)."""
+    co = coords(obj.data).reshape(-1, 3)
+    centre = co[np.argmin(co[:, 1])]  # the face looks along -Y: the front-most vertex
+    distance = np.linalg.norm(co - centre, axis=1)
+    radius = 0.15 * float(np.ptp(co[:, 2]))
+    out = co.copy()
+    out[:, 1] -= scale * np.exp(-(distance / radius) ** 2)
+    return out.ravel()
+
+
+# ---------------------------------------------------------------------------------------------
+# The modal operator, driven with events (a stand-in window manager: no event loop headless)
+
+
+class FakeWindowManager:
+    windows = ()
+
+    def event_timer_add(self, step, window=None):
+        return types.SimpleNamespace(step=step)
+
+    def event_timer_remove(self, timer):
+        pass
+
+    def modal_handler_add(self, operator):
+        pass
+
+    def progress_begin(self, low, high):
+        pass
+
+    def progress_update(self, value):
+        pass
+
+    def progress_end(self):
+        pass
+
+
+class Driver:
+    """The real LANTERI_OT_stylize_live methods on a plain object, so tests hand it events."""
+
+    def __init__(self, obj):
+        cls = operators.LANTERI_OT_stylize_live
+        for name, value in vars(cls).items():
+            if callable(value) and not name.startswith("__"):
+                setattr(self, name, types.MethodType(value, self))
+        self._timer = self._session = self._area = self._job = self._request = None
+        self.reports = []
+        self.context = types.SimpleNamespace(window_manager=FakeWindowManager(), window=None,
+                                             area=None, workspace=None, active_object=obj)
+
+    def report(self, kind, message):
+        self.reports.append((set(kind), message))
+
+    def invoke_(self):
+        return self.invoke(self.context, None)
+
+    def send(self, kind, value="PRESS"):
+        event = types.SimpleNamespace(type=kind, value=value, mouse_x=0, mouse_y=0,
+                                      timer=self._timer if kind == "TIMER" else None)
+        return self.modal(self.context, event)
+
+    def wait_for_setup(self):
+        while self._job is not None:
+            self._job.wait(60)
+            self.send("TIMER")
+
+
+def test_modal_live_update_keep_and_restore(segmented):
+    base = coords(segmented.data).tobytes()
+    driver = Driver(segmented)
+    assert driver.invoke_() == {"RUNNING_MODAL"}
+    driver.wait_for_setup()  # the set-up ran in a worker thread
+    session = live.live_session()
+    assert session is not None and session.stylizer is not None
+    first = key_coords(segmented, "Lanteri")
+    segmented.lanteri.exaggeration = 2.5
+    assert driver.send("TIMER") == {"PASS_THROUGH"}
+    assert session.ticks == 1
+    assert np.abs(key_coords(segmented, "Lanteri") - first).max() > 1e-4
+    # Esc released (the end of an Esc that closed a menu) is not ours: Live goes on
+    assert driver.send("ESC", "RELEASE") == {"PASS_THROUGH"}
+    assert live.live_session() is session
+    # Esc pressed: restore keys and sliders
+    assert driver.send("ESC") == {"CANCELLED"}
+    assert live.live_session() is None
+    assert segmented.data.shape_keys is None
+    assert segmented.lanteri.exaggeration == pytest.approx(1.0)
+    assert coords(segmented.data).tobytes() == base
+    assert "Restored" in segmented.lanteri.status
+
+    driver = Driver(segmented)
+    assert driver.invoke_() == {"RUNNING_MODAL"}
+    driver.wait_for_setup()
+    segmented.lanteri.exaggeration = 2.0
+    driver.send("TIMER")
+    assert driver.send("RET") == {"FINISHED"}
+    assert segmented.lanteri.exaggeration == pytest.approx(2.0)
+    assert "Lanteri" in key_names(segmented)
+    assert segmented.lanteri.written_hash  # a later sculpt on the key will be noticed
+
+
+def test_panel_buttons_and_right_click_outside_viewport(segmented):
+    driver = Driver(segmented)
+    driver.invoke_()
+    driver.wait_for_setup()
+    # no viewport area known: a right-click is the sidebar's, not a cancel
+    assert driver.send("RIGHTMOUSE") == {"RUNNING_MODAL"} or live.live_session() is not None
+    assert live.live_session() is not None
+    assert bpy.ops.lanteri.live_end(action="FINISH") == {"FINISHED"}
+    assert driver.send("TIMER") == {"FINISHED"}
+    assert live.live_session() is None
+
+
+def test_undo_during_live_ends_it_without_writing(segmented):
+    driver = Driver(segmented)
+    driver.invoke_()
+    driver.wait_for_setup()
+    from lanteri.blender import _on_undo_pre
+
+    _on_undo_pre()
+    assert driver.send("TIMER") == {"CANCELLED"}
+    assert live.live_session() is None
+
+
+# ---------------------------------------------------------------------------------------------
+# Scripts: segment, then update, without the modal
+
+
+def test_segment_then_update_from_a_script(head):
+    head.lanteri.region_count = 12
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}
+    head.lanteri.exaggeration = 2.0
+    head.lanteri.vertex = 10.0
+    assert bpy.ops.lanteri.update() == {"FINISHED"}
+    first = key_coords(head, "Lanteri")
+    assert np.abs(first - coords(head.data)).max() > 1e-3
+    head.lanteri.exaggeration = 0.0
+    assert bpy.ops.lanteri.update() == {"FINISHED"}
+    assert np.abs(key_coords(head, "Lanteri") - coords(head.data)).max() < 1e-4
+    assert key_names(head) == ["Basis", "Lanteri"]
+
+
+def test_per_border_edit_changes_the_result(segmented):
+    bpy.ops.lanteri.update()
+    before = key_coords(segmented, "Lanteri")
+    border = max(segmented.lanteri.borders, key=lambda b: b.other)
+    border.exaggeration = 3.0
+    border.use_smoothing, border.smoothing = True, 0.2
+    assert bpy.ops.lanteri.update() == {"FINISHED"}
+    assert np.abs(key_coords(segmented, "Lanteri") - before).max() > 1e-5
+
+
+# ---------------------------------------------------------------------------------------------
+# Sculpt round trip
+
+
+def test_sculpt_on_the_base_keeps_planes_and_edits(segmented):
+    settings = segmented.lanteri
+    settings.exaggeration = 0.0
+    settings.borders[3].exaggeration = 2.5
+    assert bpy.ops.lanteri.update() == {"FINISHED"}
+    borders = [(b.region, b.other, b.exaggeration) for b in settings.borders]
+    labels = live.meshio.polygon_labels(segmented).copy()
+    sculpted = bump(segmented)
+    set_base(segmented, sculpted)
+    assert bpy.ops.lanteri.update() == {"FINISHED"}, settings.error
+    assert "sculpted shape" in settings.status
+    assert [(b.region, b.other, b.exaggeration) for b in settings.borders] == borders
+    np.testing.assert_array_equal(live.meshio.polygon_labels(segmented), labels)
+    # exaggeration 0 gives the (sculpted) scan back
+    assert np.abs(key_coords(segmented, "Lanteri") - sculpted).max() < 1e-4
+
+
+def test_sculpt_on_the_base_while_live(segmented):
+    session = LiveSession(segmented)
+    session.start()
+    live.set_live_session(session)
+    segmented.lanteri.exaggeration = 0.0
+    sculpted = bump(segmented)
+    session._mode = "SCULPT"  # as if the artist had been in Sculpt Mode
+    set_base(segmented, sculpted)
+    assert session.tick()  # back in Object Mode: set up again, then stylize the sculpt
+    assert np.abs(key_coords(segmented, "Lanteri") - sculpted).max() < 1e-4
+    session.finish()
+
+
+def test_sculpt_on_the_result_key_is_kept_as_a_layer(segmented):
+    segmented.lanteri.exaggeration = 1.5
+    bpy.ops.lanteri.update()
+    stylized = key_coords(segmented, "Lanteri")
+    detail = np.zeros_like(stylized).reshape(-1, 3)
+    detail[:50, 2] = 0.2
+    block = segmented.data.shape_keys.key_blocks["Lanteri"]
+    block.data.foreach_set("co", stylized + detail.ravel())  # the artist sculpts the key
+    segmented.lanteri.exaggeration = 2.5
+    assert bpy.ops.lanteri.update() == {"FINISHED"}
+    assert "Lanteri Sculpt" in key_names(segmented)
+    assert "kept" in segmented.lanteri.warning
+    new = key_coords(segmented, "Lanteri")
+    assert np.abs(new - stylized).max() > 1e-4  # restylized ...
+    shown = evaluated_coords(segmented)
+    np.testing.assert_allclose(shown - new, detail.ravel(), atol=2e-4)  # ... the detail on top
+
+
+# ---------------------------------------------------------------------------------------------
+# Work that must never be lost
+
+
+def test_basis_key_named_lanteri_is_left_alone(segmented):
+    segmented.shape_key_add(name="Lanteri")  # the basis, by that name
+    base = coords(segmented.data)
+    assert bpy.ops.lanteri.update() == {"FINISHED"}
+    keys = segmented.data.shape_keys
+    assert keys.reference_key.name == "Lanteri"
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri"), base)
+    assert segmented.lanteri.shape_key == "Lanteri.001"
+    assert np.abs(key_coords(segmented, "Lanteri.001") - base).max() > 1e-4
+    np.testing.assert_array_equal(coords(segmented.data), base)
+
+
+def test_old_key_settings_do_not_hide_the_result_and_come_back(segmented):
+    segmented.shape_key_add(name="Basis")
+    other = segmented.shape_key_add(name="Other", from_mix=False)
+    block = segmented.shape_key_add(name="Lanteri", from_mix=False)
+    group = segmented.vertex_groups.new(name="half")
+    group.add(list(range(100)), 1.0, "REPLACE")
+    block.slider_max, block.value = 0.5, 0.3
+    block.vertex_group, block.relative_key = "half", other
+    session = LiveSession(segmented)
+    session.start()
+    assert (block.value, block.slider_max, block.vertex_group) == (1.0, 1.0, "")
+    assert block.relative_key == segmented.data.shape_keys.reference_key
+    np.testing.assert_allclose(evaluated_coords(segmented).reshape(-1, 3), session.positions,
+                               atol=1e-5)
+    session.cancel()
+    assert block.slider_max == pytest.approx(0.5) and block.value == pytest.approx(0.3)
+    assert block.vertex_group == "half" and block.relative_key.name == "Other"
+
+
+def test_rename_or_swap_the_mesh_while_live_then_cancel(segmented):
+    base = coords(segmented.data).tobytes()
+    session = LiveSession(segmented)
+    session.start()
+    segmented.name = "Renamed"
+    segmented.lanteri.exaggeration = 2.0
+    assert session.tick()
+    session.cancel()
+    assert segmented.data.shape_keys is None
+
+    session = LiveSession(segmented)
+    session.start()
+    original = segmented.data
+    segmented.data = bpy.data.meshes.new("Other")
+    with pytest.raises(LanteriError, match="another mesh"):
+        session.tick()
+    session.cancel()  # the original mesh's keys are put back (they did not exist)
+    assert original.shape_keys is None or [k.name for k in original.shape_keys.key_blocks] \
+        in ([], ["Basis"])
+    assert coords(original).tobytes() == base
+
+
+def test_cancel_restores_the_sliders(segmented):
+    settings = segmented.lanteri
+    settings.borders[0].exaggeration = 1.5
+    session = LiveSession(segmented)
+    session.start()
+    settings.exaggeration, settings.planarize = 2.7, 0.9
+    settings.borders[0].exaggeration = 0.2
+    settings.regions[0].use_planarize = True
+    session.tick()
+    session.cancel()
+    assert settings.exaggeration == pytest.approx(1.0) and settings.planarize == 0.0
+    assert settings.borders[0].exaggeration == pytest.approx(1.5)
+    assert not settings.regions[0].use_planarize
+
+
+# ---------------------------------------------------------------------------------------------
+# Looks
+
+
+def test_a_bad_look_changes_nothing(segmented, tmp_path):
+    settings = segmented.lanteri
+    settings.borders[2].exaggeration = 2.0
+    good = looks.from_settings(settings)
+    bad_looks = [
+        {"exaggeration": math.nan},
+        {"exaggeration": 1.2, "borders": [{"regions": [0, 1], "exaggeration": "x"}]},
+        {"exaggeration": 1.2, "vertex": -5},
+        {"exagerration": 1.2},  # misspelled
+        {"exaggeration": 1.2, "borders": [{"regions": [0]}]},
+        {"exaggeration": 1.2, "regions": [{"region": 0, "planarize": 1e300}]},
+    ]
+    for look in bad_looks:
+        path = str(tmp_path / "bad.json")
+        with open(path, "w") as f:
+            f.write(json.dumps(look).replace("NaN", "NaN"))
+        with pytest.raises(RuntimeError):
+            bpy.ops.lanteri.apply_look(filepath=path)
+        assert looks.from_settings(settings) == good, look
+        assert settings.error
+
+
+def test_cli_look_keeps_every_control(segmented, tmp_path):
+    look = {"exaggeration": 1.4, "planarity": 3.0, "area": 20.0, "edge": 2.0, "normal": 0.5,
+            "vertex": 30.0, "planarize": 0.2, "smoothing": 1.2, "lanteri": False,
+            "lanteri_weight": 5.0, "borders": [], "regions": []}
+    path = str(tmp_path / "cli.json")
+    json.dump(look, open(path, "w"))
+    assert bpy.ops.lanteri.apply_look(filepath=path) == {"FINISHED"}
+    saved = str(tmp_path / "saved.json")
+    assert bpy.ops.lanteri.save_look(filepath=saved) == {"FINISHED"}
+    again = json.load(open(saved))
+    for name, value in look.items():
+        assert again[name] == pytest.approx(value), name
+
+
+# ---------------------------------------------------------------------------------------------
+# Findable: menus, labels, tooltips
+
+
+class _Recorder:
+    def __init__(self):
+        self.operators, self.menus = [], []
+
+    def operator(self, idname, **kwargs):
+        self.operators.append(idname)
+        return types.SimpleNamespace()
+
+    def menu(self, idname, **kwargs):
+        self.menus.append(idname)
+
+    def separator(self):
+        pass
+
+
+def test_every_operator_is_in_a_menu():
+    layout = _Recorder()
+    menus.LANTERI_MT_object.draw(types.SimpleNamespace(layout=layout), bpy.context)
+    menus._add_menu(types.SimpleNamespace(layout=layout), bpy.context)
+    in_menus = set(layout.operators)
+    hidden = {"lanteri.live_end", "lanteri.select_border", "lanteri.apply_preset"}  # panel-only
+    from lanteri import blender
+
+    for cls in blender.CLASSES:
+        idname = getattr(cls, "bl_idname", "")
+        if issubclass(cls, bpy.types.Operator) and idname not in hidden:
+            assert idname in in_menus, idname
+    assert operators.LANTERI_OT_segment.bl_label == "Segment into Planes"
+    assert operators.LANTERI_OT_stylize_live.bl_label == "Stylize Live"
+
+
+def test_tooltips_speak_words_first():
+    """Tooltips are words; the paper's symbol, if any, comes last in parentheses."""
+    import re
+
+    from lanteri.blender.properties import (LanteriBorderSettings, LanteriObjectSettings,
+                                            LanteriRegionSettings)
+
+    symbol = r"\b(lambda_\w+|mu(_r)?|s_ij|s)\b"
+    for cls in (LanteriObjectSettings, LanteriBorderSettings, LanteriRegionSettings):
+        for name, prop in cls.bl_rna.properties.items():
+            text = prop.description
+            if re.search(r"\b(lambda_\w+|mu(_r)?|s_ij)\b", text):
+                assert re.search(r"\([^()]*" + symbol + r"[^()]*\)$", text), (name, text)
+                assert not re.match(symbol, text), (name, text)
+
+
+def test_warning_grammar():
+    assert operators.readable("1 regions have borders that cross") == \
+        "1 region has borders that cross."
+    assert operators.readable("region 3 was in 2 separate patches; the smaller ones became "
+                              "regions 24") == ("Region 3 was in 2 separate patches; the smaller "
+                                                "ones became region 24.")
+    assert operators.readable("2 regions have x") == "2 regions have x."
+
+
+# ---------------------------------------------------------------------------------------------
+# Turntable
+
+
+def test_four_frame_turntable(segmented, tmp_path):
+    segmented.lanteri.exaggeration = 2.0
+    bpy.ops.lanteri.update()
+    scene = bpy.context.scene
+    settings = scene.lanteri_turntable
+    settings.frames, settings.resolution = 4, 24
+    settings.engine = "CYCLES"  # renders without a graphics card
+    scene.cycles.samples = 1
+    scene.cycles.use_denoising = False
+    settings.filepath = str(tmp_path) + os.sep
+    muted = segmented.data.shape_keys.key_blocks["Lanteri"].mute
+    assert bpy.ops.lanteri.turntable() == {"FINISHED"}
+    written = sorted(os.listdir(tmp_path))
+    assert written == [f"turntable_{k:04d}.png" for k in range(1, 5)]
+    image = bpy.data.images.load(str(tmp_path / written[0]))
+    assert tuple(image.size) == (48, 24)  # before | after
+    assert segmented.data.shape_keys.key_blocks["Lanteri"].mute == muted
+    assert scene.camera is not None and scene.frame_end == 4
+
+
+# ---------------------------------------------------------------------------------------------
+# Release zip
+
+
+def test_release_zip_installs(tmp_path):
+    """The zip from scripts/make_release.sh installs as a legacy add-on (3.x) or an extension
+    (4.2+) in a fresh Blender with its own user folders, and segments a head."""
+    zips = sorted(p for p in os.listdir(os.path.join(ROOT, "build"))
+                  if p.startswith("lanteri-") and p.endswith(".zip")) \
+        if os.path.isdir(os.path.join(ROOT, "build")) else []
+    if not zips:
+        pytest.skip("no build/lanteri-<version>.zip: run scripts/make_release.sh")
+    archive = os.path.join(ROOT, "build", zips[-1])
+    script = tmp_path / "install.py"
+    script.write_text(f"""
+import sys, bpy, addon_utils
+archive = {archive!r}
+if bpy.app.version >= (4, 2, 0):
+    bpy.ops.extensions.package_install_files(filepath=archive, repo="user_default",
+                                             enable_on_install=True)
+    module = "bl_ext.user_default.lanteri"
+else:
+    bpy.ops.preferences.addon_install(filepath=archive)
+    module = "lanteri"
+    addon_utils.enable(module, default_set=True, handle_error=None)
+assert sys.modules[module].CORE_ERROR is None, sys.modules[module].CORE_ERROR
+assert sys.modules[module].__file__.startswith({str(tmp_path)!r}), sys.modules[module].__file__
+bpy.ops.lanteri.add_head(subdivisions=3)
+assert bpy.ops.lanteri.segment() == {{"FINISHED"}}
+assert bpy.ops.lanteri.update() == {{"FINISHED"}}
+print("INSTALL-OK")
+""")
+    env = dict(os.environ, BLENDER_USER_SCRIPTS=str(tmp_path / "scripts"),
+               BLENDER_USER_CONFIG=str(tmp_path / "config"),
+               BLENDER_USER_EXTENSIONS=str(tmp_path / "extensions"),
+               BLENDER_USER_RESOURCES=str(tmp_path / "resources"))
+    env.pop("PYTHONPATH", None)
+    result = subprocess.run(blender_command(script), capture_output=True, text=True,
+                            timeout=180, env=env, cwd=str(tmp_path))
+    assert "INSTALL-OK" in result.stdout, result.stdout[-3000:] + result.stderr[-3000:]
