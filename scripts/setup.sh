@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Installs what Lanteri needs from Debian 12 and builds it (Release) into build/.
 #   scripts/setup.sh          core: the library, the `lanteri` CLI, the Python extension
-#   scripts/setup.sh --all    also what the test suite needs (GoogleTest, pytest, Blender, Xvfb)
+#   scripts/setup.sh --all    also what the test suite needs (GoogleTest, pytest, Blender, Xvfb,
+#                             xdotool, and the bpy module of Blender 4.2+ in build/venv-bpy-*)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-dev libcgal-dev
       pybind11-dev nlohmann-json3-dev python3-dev python3-numpy libgtest-dev libbenchmark-dev)
-extra=(python3-pytest python3-pyflakes clang-format blender xvfb)
+extra=(python3-pytest python3-pyflakes clang-format blender xvfb xdotool python3-venv)
 wanted=("${core[@]}")
 [[ "${1:-}" == "--all" ]] && wanted+=("${extra[@]}")
 
@@ -27,3 +28,4 @@ fi
 # comes first on PATH.
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
 cmake --build build -j"$(nproc)"
+if [[ "${1:-}" == "--all" ]]; then scripts/bpy_venvs.sh; fi

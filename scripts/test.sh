@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The whole test suite: style checks, C++ (ctest), Python (pytest), Blender headless.
+# The whole test suite: style checks, C++ (ctest), Python (pytest), Blender headless (Debian's
+# Blender and the bpy module of 4.2 LTS, 4.5 LTS and 5.0).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh --all
@@ -15,4 +16,9 @@ echo "== Python tests"
 PYTHONPATH=addon /usr/bin/python3 -m pytest -q tests/python
 
 echo "== Blender tests (headless)"
+scripts/make_release.sh >/dev/null  # the suites install build/lanteri-<version>.zip
 blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py -- -q
+for python in $(scripts/bpy_venvs.sh --list); do
+  echo "== Blender tests (headless, bpy $("$python" -c 'import bpy; print(bpy.app.version_string)'))"
+  "$python" tests/blender/run.py -q
+done

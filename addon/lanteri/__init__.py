@@ -13,6 +13,8 @@ bl_info = {
     "location": "View3D > Sidebar > Lanteri",
     "description": "Sculptural stylization: exaggerate the planes of the head",
     "category": "Mesh",
+    "doc_url": "https://github.com/lanteri/lanteri#readme",
+    "tracker_url": "https://github.com/lanteri/lanteri/issues",
 }
 
 try:
