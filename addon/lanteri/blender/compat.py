@@ -136,3 +136,9 @@ def status_bar_hint(context, text):
     workspace = getattr(context, "workspace", None)
     if workspace is not None:
         workspace.status_text_set(text)
+
+
+def shape_key_points(block):
+    """The points of a shape key for ``foreach_get/set("co")``: ``ShapeKey.points`` (4.1+) is a
+    raw array, about 100x faster than ``ShapeKey.data`` (28 ms at 375k vertices in 3.4)."""
+    return block.points if hasattr(block, "points") else block.data

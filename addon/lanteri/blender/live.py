@@ -202,8 +202,12 @@ def result_key(obj):
 
 def key_coords(block):
     co = np.empty(len(block.data) * 3, dtype=np.float32)
-    block.data.foreach_get("co", co)
+    compat.shape_key_points(block).foreach_get("co", co)
     return co
+
+
+def set_key_coords(block, co):
+    compat.shape_key_points(block).foreach_set("co", co)
 
 
 _KEY_SETTINGS = ("value", "mute", "slider_min", "slider_max", "vertex_group", "interpolation")
@@ -239,7 +243,7 @@ def add_sculpt_layer(obj, delta):
         layer.relative_key = keys.reference_key
         layer.value = 1.0
     co = key_coords(layer) + delta
-    layer.data.foreach_set("co", co)
+    set_key_coords(layer, co)
     return layer.name
 
 
@@ -273,7 +277,7 @@ class LiveSession:
         self._backup = None
         self._sliders = None
         self._overlay = None
-        self._written = None  # hash of the positions last written into the key
+        self._written = False  # the key holds self.positions
         self._mode = "OBJECT"
         self.timer = None  # the modal operator's event timer
 
@@ -403,8 +407,8 @@ class LiveSession:
         if len(block.data) != len(self.positions):
             raise LanteriError(TOPOLOGY_CHANGED)
         flat = self.positions.ravel()
-        block.data.foreach_set("co", flat)
-        self._written = crc(flat)
+        set_key_coords(block, flat)
+        self._written = True
         compat.tag_shape_changed(obj)
 
     def check_after_mode_change(self, obj):
@@ -414,15 +418,15 @@ class LiveSession:
         data = meshio.read_mesh(obj)
         check_setup(obj, data)  # raises TOPOLOGY_CHANGED
         block = result_key(obj)
-        if block is not None and self._written is not None:
+        if block is not None and self._written:
             co = key_coords(block)
-            if crc(co) != self._written and len(co) == self.positions.size:
+            if len(co) == self.positions.size and not np.array_equal(co, self.positions.ravel()):
                 layer = add_sculpt_layer(obj, co - self.positions.ravel())
                 self.notes.append(f"your sculpt on '{block.name}' is kept in '{layer}'")
                 if self._backup is not None:  # the artist's work: Esc keeps it too
                     self._backup["had_layer"] = True
                     self._backup["layer_co"] = key_coords(obj.data.shape_keys.key_blocks[layer])
-                self._written = None
+                self._written = False
                 self._applied = {}  # write again below
         if data.shape != self.entry.data.shape:
             _, request = setup_request(obj)
@@ -494,8 +498,8 @@ class LiveSession:
             obj = self.object
         except LanteriError:
             return
-        if self._written is not None:
-            obj.lanteri.written_hash = self._written
+        if self._written and self.positions is not None:
+            obj.lanteri.written_hash = crc(self.positions.ravel())
             obj.lanteri.written_look = json.dumps(looks.from_settings(obj.lanteri))
 
     def remove_timer(self):
@@ -537,7 +541,7 @@ def _restore_keys(obj, mesh, backup):
             block = obj.shape_key_add(name=backup["name"], from_mix=False)
         if block is not None:
             if len(block.data) * 3 == len(backup["co"]):
-                block.data.foreach_set("co", backup["co"])
+                set_key_coords(block, backup["co"])
             for name, value in backup["settings"].items():
                 setattr(block, name, value)
             relative = mesh.shape_keys.key_blocks.get(backup["relative_key"])
@@ -551,7 +555,7 @@ def _restore_keys(obj, mesh, backup):
         if layer is not None and not backup["had_layer"]:
             _remove_key(obj, layer)
         elif layer is not None and len(layer.data) * 3 == len(backup["layer_co"]):
-            layer.data.foreach_set("co", backup["layer_co"])
+            set_key_coords(layer, backup["layer_co"])
     keys = mesh.shape_keys
     if not backup["had_keys"] and keys is not None and len(keys.key_blocks) == 1:
         _remove_key(obj, keys.key_blocks[0])  # the Basis start() added
