@@ -93,8 +93,8 @@ class Driver:
         return self.invoke(self.context, None)
 
     def send(self, kind, value="PRESS"):
-        event = types.SimpleNamespace(type=kind, value=value, mouse_x=0, mouse_y=0,
-                                      timer=self._timer if kind == "TIMER" else None)
+        # what bpy.types.Event has (no "timer": which timer fired is not exposed)
+        event = types.SimpleNamespace(type=kind, value=value, mouse_x=0, mouse_y=0)
         return self.modal(self.context, event)
 
     def wait_for_setup(self):
@@ -219,6 +219,20 @@ def test_sculpt_on_the_base_while_live(segmented):
     set_base(segmented, sculpted)
     assert session.tick()  # back in Object Mode: set up again, then stylize the sculpt
     assert np.abs(key_coords(segmented, "Lanteri") - sculpted).max() < 1e-4
+    session.finish()
+
+
+def test_base_moved_by_a_script_while_live_is_not_undone(segmented):
+    session = LiveSession(segmented)
+    session.start()
+    segmented.lanteri.exaggeration = 0.0
+    assert session.tick()
+    moved = bump(segmented)
+    segmented.data.vertices.foreach_set("co", moved)
+    for _ in range(live.IDLE_CHECK_TICKS + 1):
+        session.tick()
+    assert np.abs(key_coords(segmented, "Lanteri") - moved).max() < 1e-4
+    np.testing.assert_array_equal(coords(segmented.data), moved)
     session.finish()
 
 

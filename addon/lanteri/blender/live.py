@@ -23,6 +23,7 @@ BASIS_NAME = "Basis"
 TOPOLOGY_CHANGED = ("The mesh's faces changed since it was segmented (a sculpt keeps them, an "
                     "edit of its topology does not): press Segment into Planes again.")
 NOT_SEGMENTED = "No planes yet: press Segment into Planes first."
+IDLE_CHECK_TICKS = 15  # while the sliders rest, every 15th tick checks the base mesh
 
 
 # --------------------------------------------------------------------------------------------
@@ -280,6 +281,7 @@ class LiveSession:
         self._written = False  # the key holds self.positions
         self._mode = "OBJECT"
         self.timer = None  # the modal operator's event timer
+        self._idle_ticks = 0
 
     # -- finding the object again
     def _find_object(self):
@@ -442,7 +444,16 @@ class LiveSession:
         if obj.mode != "OBJECT":
             self._mode = obj.mode
             return False
-        if self._mode != "OBJECT":
+        settings = obj.lanteri
+        if (len(obj.data.vertices), len(obj.data.polygons)) != (settings.setup_vertices,
+                                                                 settings.setup_faces):
+            raise LanteriError(TOPOLOGY_CHANGED)
+        self._idle_ticks += 1
+        if self._idle_ticks >= IDLE_CHECK_TICKS:  # now and then: a script may move vertices
+            self._idle_ticks = 0
+            if crc(meshio.base_coords(obj.data)) != self.entry.data.shape:
+                self._mode = "MOVED"
+        if self._mode != "OBJECT":  # back from Edit or Sculpt Mode, or the base moved
             self._mode = "OBJECT"
             request = self.check_after_mode_change(obj)
             if request is not None:
@@ -453,6 +464,7 @@ class LiveSession:
         start = time.perf_counter()
         if not self.apply_properties():
             return False
+        self._idle_ticks = 0
         self.update()
         self.write_shape_key()
         self.ticks += 1

@@ -225,7 +225,7 @@ class LANTERI_OT_segment(bpy.types.Operator):
                 _ok(obj, "Segmenting was cancelled; the mesh is as it was.")
             self.report({"INFO"}, "Segmenting cancelled")
             return {"CANCELLED"}
-        if event.type != "TIMER" or event.timer is not self._timer:
+        if event.type != "TIMER":
             return {"PASS_THROUGH"}
         context.window_manager.progress_update(int(100 * job.progress))
         if not job.done:
@@ -385,7 +385,7 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
                     or (event.type == "RIGHTMOUSE" and self._in_viewport(event)))):
                 return self._end(context, keep=False)
             if self._job is not None:  # setting up in the worker thread
-                if event.type == "TIMER" and event.timer is self._timer:
+                if event.type == "TIMER":
                     if self._job.done:
                         self._setup_done(context)
                     else:
@@ -396,7 +396,7 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
                     event.type in {"RET", "NUMPAD_ENTER"}
                     or (event.type == "LEFTMOUSE" and self._in_viewport(event)))):
                 return self._end(context, keep=True)
-            if event.type == "TIMER" and event.timer is self._timer:
+            if event.type == "TIMER":
                 self._tick(context)
         except Exception as error:
             self._end(context, keep=False)

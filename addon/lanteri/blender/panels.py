@@ -101,8 +101,8 @@ class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
             _wrapped(layout, "The planes are also stored as face sets; Blender 3.4 does not show "
                      "face sets made by add-ons (3.5 and later do).", icon="INFO")
         row = layout.row(align=True)
-        row.prop(settings, "show_overlay", toggle=True)
-        row.prop(settings, "show_regions", toggle=True)
+        row.prop(settings, "show_overlay", text="Borders", toggle=True)
+        row.prop(settings, "show_regions", text="Colours", toggle=True)
 
 
 class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):

@@ -294,7 +294,7 @@ class LANTERI_OT_turntable(bpy.types.Operator):
             self._render.cancel()
             self.report({"INFO"}, f"Turntable stopped after {self._render.frame} frames")
             return {"CANCELLED"}
-        if event.type != "TIMER" or event.timer is not self._timer:
+        if event.type != "TIMER":
             return {"PASS_THROUGH"}
         try:
             more = self._render.step()
