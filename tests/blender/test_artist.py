@@ -490,3 +490,33 @@ print("INSTALL-OK")
     result = subprocess.run(blender_command(script), capture_output=True, text=True,
                             timeout=180, env=env, cwd=str(tmp_path))
     assert "INSTALL-OK" in result.stdout, result.stdout[-3000:] + result.stderr[-3000:]
+
+
+# ---------------------------------------------------------------------------------------------
+# Picking in the viewport
+
+
+def test_pick_a_plane_and_a_border(segmented):
+    from mathutils import Vector
+
+    from lanteri.blender import meshio
+
+    bpy.ops.lanteri.update()  # picking works on the stylized (evaluated) shape
+    data = live.ensure_overlay_data(segmented)
+    labels = meshio.polygon_labels(segmented)
+    # a ray at the middle of a plane: the plane
+    polygon = int(np.argmax(labels == labels[0]))
+    centre = segmented.data.polygons[polygon].center
+    normal = segmented.data.polygons[polygon].normal
+    found = live.pick(segmented, centre + normal * 50.0, -normal)
+    assert found is not None and found[0] in ("region", "border")
+    # a ray at a border vertex: that border (or one of its neighbours at a corner)
+    i, j, vertices, _ = next(b for b in data.borders if b[1] >= 0 and len(b[2]) > 8)
+    vertex = segmented.data.vertices[int(vertices[len(vertices) // 2])]
+    point = Vector(key_coords(segmented, "Lanteri").reshape(-1, 3)[vertex.index])
+    found = operators.pick_in_world(segmented, segmented.matrix_world @ (point + vertex.normal
+                                                                         * 50.0),
+                                    (segmented.matrix_world.to_3x3() @ -vertex.normal))
+    assert found is not None and found[0] == "border"
+    border = segmented.lanteri.borders[segmented.lanteri.active_border_index]
+    assert i in (border.region, border.other) or j in (border.region, border.other)

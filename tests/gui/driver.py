@@ -44,6 +44,9 @@ class Session:
         # the splash screen closes on a click outside it (the status bar)
         self.click(WIDTH - 40, HEIGHT - 8)
         self.pause(0.5)
+        # no window manager on the virtual screen: give Blender's window the keyboard
+        self.xdotool("search", "--onlyvisible", "--name", "Blender", "windowfocus")
+        self.pause(0.2)
 
     # -- talking to Blender
     def call(self, code, timeout=60):

@@ -231,15 +231,15 @@ result = 1
     state = wait_for(s, lambda st: not st["live"])
     assert state["keys"] == [] and state["base"] == base
     start_live(s)
-    s.call("""
+    mesh_name = s.call("""
 obj = bpy.context.active_object
 result = obj.data.name
 obj.data = bpy.data.meshes.new('Other')
 """)
     s.pause(0.3)
     state = wait_for(s, lambda st: not st["live"])
-    original = s.call("""
-mesh = bpy.data.meshes['LanteriHead']
+    original = s.call(f"""
+mesh = bpy.data.meshes[{mesh_name!r}]
 co = np.empty(len(mesh.vertices) * 3, dtype=np.float32)
 mesh.vertices.foreach_get('co', co)
 import hashlib

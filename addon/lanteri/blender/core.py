@@ -12,6 +12,19 @@ except ImportError:  # the native core is missing or built for another Python
 MISSING = "The native core of Lanteri is missing (see the Lanteri tab)"
 
 
+def package():
+    """The ``lanteri`` package itself (``lanteri`` or ``bl_ext.<repo>.lanteri``): where the shared
+    contracts live (``fit_template``, ``load_look``, ``preset`` ...)."""
+    import importlib
+
+    return importlib.import_module(__package__.rpartition(".")[0])
+
+
+def has(name):
+    """True if the package offers ``name`` (and the core loaded)."""
+    return api is not None and hasattr(package(), name)
+
+
 def available():
     return api is not None
 

@@ -123,8 +123,9 @@ def stylizer_for(obj):
 class OverlayData:
     """Border polylines, anchors and per-face regions of one object, in object space."""
 
-    def __init__(self, data, abstraction, labels=None):
+    def __init__(self, data, abstraction, labels=None, landmarks=None):
         self.topology = data.topology
+        self.landmarks = np.asarray(sorted((landmarks or {}).values()), dtype=np.int64)
         self.rest = data.V.astype(np.float32)
         self.borders = [(int(b.region), int(b.other), np.asarray(b.vertices, dtype=np.int64),
                          bool(b.closed)) for b in abstraction.borders]
@@ -156,7 +157,7 @@ class OverlayData:
 def remember_overlay(obj, data, abstraction):
     labels = meshio.polygon_labels(obj)
     tri_labels = labels[data.tri_polygon] if labels is not None else None
-    _overlays[obj.name] = OverlayData(data, abstraction, tri_labels)
+    _overlays[obj.name] = OverlayData(data, abstraction, tri_labels, meshio.read_landmarks(obj))
 
 
 def overlay_data(obj):
@@ -657,3 +658,43 @@ def update_once(obj):
         raise
     session.finish()
     return session
+
+
+def pick(obj, origin, direction):
+    """What is under a ray in object space: ("border", index) if the hit is near a border of
+    the hit plane (within 3% of the object's size), ("region", r) for the plane, or None. The
+    ray hits the evaluated mesh (the stylized shape, modifiers); its polygon maps to the base
+    mesh's when the topology is the same."""
+    hit, location, _normal, polygon = obj.ray_cast(origin, direction)
+    if not hit or polygon < 0:
+        return None
+    labels = meshio.polygon_labels(obj)
+    if labels is None or polygon >= len(labels) or labels[polygon] < 0:
+        return None
+    region = int(labels[polygon])
+    data = ensure_overlay_data(obj)
+    if data is not None:
+        session = live_session()
+        positions = (session.positions if session is not None and session.object_name == obj.name
+                     and session.positions is not None else None)
+        if positions is None:
+            from . import overlay
+
+            positions = overlay.evaluated_positions(obj, len(data.rest))
+        if positions is None:
+            positions = data.rest
+        point = np.asarray(location, dtype=np.float32)
+        size = float(np.linalg.norm(np.ptp(data.rest, axis=0)))
+        best, best_distance = None, 0.03 * size
+        for i, j, vertices, _closed in data.borders:
+            if region not in (i, j) or len(vertices) == 0:
+                continue
+            distance = float(np.linalg.norm(positions[vertices] - point, axis=1).min())
+            if distance < best_distance:
+                best, best_distance = (i, j), distance
+        if best is not None:
+            settings = obj.lanteri
+            for index, border in enumerate(settings.borders):
+                if {border.region, border.other} == set(best):
+                    return ("border", index)
+    return ("region", region)

@@ -10,6 +10,7 @@ all-or-nothing: it is validated whole before a single property changes.
 import json
 import math
 
+from . import core
 from .meshio import LanteriError
 from .properties import find_border
 
@@ -18,24 +19,18 @@ GLOBAL_KEYS = ("exaggeration", "planarize", "smoothing", "lanteri_weight", "vert
                "planarity", "area", "edge", "normal")
 
 
-def _package():
-    import importlib
-
-    return importlib.import_module(__package__.rpartition(".")[0])
-
-
 def shared_format():
     """True when the package defines the look format itself (``lanteri.load_look``)."""
-    return hasattr(_package(), "load_look")
+    return hasattr(core.package(), "load_look")
 
 
 def preset_names():
-    package = _package()
+    package = core.package()
     return list(package.preset_names()) if hasattr(package, "preset_names") else []
 
 
 def preset(name):
-    return dict(_package().preset(name))
+    return dict(core.package().preset(name))
 
 
 def from_settings(settings, everything=False):
@@ -81,7 +76,7 @@ def validate(look, settings):
     the first bad entry. Unknown keys are refused (a typo would otherwise be ignored)."""
     if shared_format():
         try:
-            look = _package().load_look(look)
+            look = core.package().load_look(look)
         except ValueError as error:
             raise LanteriError(f"This look cannot be used: {error}") from None
     if not isinstance(look, dict) or not any(k in look for k in GLOBAL_KEYS + ("borders",)):
@@ -167,7 +162,7 @@ def apply(settings, look):
 
 def save(path, look):
     """Writes ``look`` as JSON (through ``lanteri.save_look`` when the package has it)."""
-    package = _package()
+    package = core.package()
     if hasattr(package, "save_look"):
         package.save_look(path, look)
         return

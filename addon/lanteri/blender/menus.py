@@ -14,6 +14,7 @@ class LANTERI_MT_object(bpy.types.Menu):
         layout.operator("lanteri.stylize_live", icon="PLAY")
         layout.operator("lanteri.update", icon="FILE_REFRESH")
         layout.operator("lanteri.before_after", icon="HIDE_OFF")
+        layout.operator("lanteri.pick", icon="EYEDROPPER")
         layout.separator()
         layout.operator("lanteri.save_look", text="Save Look …", icon="EXPORT")
         layout.operator("lanteri.apply_look", text="Apply Look …", icon="IMPORT")

@@ -531,6 +531,68 @@ class LANTERI_OT_select_border(bpy.types.Operator):
             f"Planes {self.region} and {self.other} do not share a border."))
 
 
+class LANTERI_OT_pick(bpy.types.Operator):
+    """Click a plane or a border in the viewport to select it and show its settings; Esc or
+    right-click ends picking"""
+
+    bl_idname = "lanteri.pick"
+    bl_label = "Pick Plane or Border"
+
+    @classmethod
+    def poll(cls, context):
+        obj = _active_mesh(context)
+        if obj is None or obj.lanteri.setup_faces < 0:
+            compat.poll_message(cls, "Segment into planes first")
+            return False
+        return context.area is not None and context.area.type == "VIEW_3D"
+
+    def invoke(self, context, event):
+        context.window.cursor_modal_set("EYEDROPPER")
+        context.window_manager.modal_handler_add(self)
+        _status_text(context, "Lanteri: click a plane or a border  ·  Esc / Right-click: done")
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.value == "PRESS" and event.type in {"ESC", "RIGHTMOUSE"}:
+            return self._done(context)
+        if event.type == "LEFTMOUSE" and event.value == "PRESS":
+            region = context.region
+            if region is None or region.type != "WINDOW":
+                return {"PASS_THROUGH"}
+            from bpy_extras import view3d_utils
+
+            coord = (event.mouse_region_x, event.mouse_region_y)
+            view = context.region_data
+            origin = view3d_utils.region_2d_to_origin_3d(region, view, coord)
+            direction = view3d_utils.region_2d_to_vector_3d(region, view, coord)
+            pick_in_world(context.active_object, origin, direction)
+            compat.redraw_3d_views(context)
+            return {"RUNNING_MODAL"}
+        return {"PASS_THROUGH"}
+
+    def _done(self, context):
+        context.window.cursor_modal_restore()
+        _status_text(context, None)
+        return {"FINISHED"}
+
+
+def pick_in_world(obj, origin, direction):
+    """Selects the plane or border under a world-space ray; returns what ``live.pick`` found."""
+    inverse = obj.matrix_world.inverted()
+    local_origin = inverse @ origin
+    local_direction = (inverse.to_3x3() @ direction).normalized()
+    found = live.pick(obj, local_origin, local_direction)
+    settings = obj.lanteri
+    if found is not None and found[0] == "border":
+        settings.active_border_index = found[1]
+        border = settings.borders[found[1]]
+        _ok(obj, f"Border {border.region} | {border.other} selected.")
+    elif found is not None:
+        settings.active_region_index = found[1]
+        _ok(obj, f"Plane {found[1]} selected.")
+    return found
+
+
 # --------------------------------------------------------------------------------------------
 # Looks
 
@@ -627,6 +689,7 @@ CLASSES = (
     LANTERI_OT_live_end,
     LANTERI_OT_before_after,
     LANTERI_OT_select_border,
+    LANTERI_OT_pick,
     LANTERI_OT_save_look,
     LANTERI_OT_apply_look,
     LANTERI_OT_apply_preset,

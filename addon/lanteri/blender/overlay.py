@@ -1,4 +1,5 @@
-"""Viewport overlay: region borders as lines, the abstracted mesh's anchors as points, and the
+"""Viewport overlay: region borders as lines, the abstracted mesh's anchors and the landmarks
+(vertex groups "Lanteri: <name>", found by the face template or set by hand) as points, and the
 planes tinted in their own colours.
 
 After ``templates_py/operator_modal_draw.py``, with the ``gpu`` module only (no ``bgl``). One
@@ -17,6 +18,8 @@ from . import compat, live, properties
 BORDER_COLOR = (0.05, 0.05, 0.05, 0.85)
 SELECTED_COLOR = (1.0, 0.15, 0.6, 1.0)  # not the orange of Blender's selection outline
 ANCHOR_COLOR = (0.1, 0.45, 1.0, 1.0)
+LANDMARK_COLOR = (1.0, 0.85, 0.1, 1.0)
+LANDMARK_SIZE = 11.0
 BORDER_WIDTH = 1.5
 SELECTED_WIDTH = 4.0
 ANCHOR_SIZE = 7.0
@@ -96,8 +99,11 @@ def _build(obj, data, positions, selected, with_regions):
         flat_shader = compat.builtin_shader("FLAT_COLOR")
         regions = batch_for_shader(flat_shader, "TRIS", {
             "pos": np.ascontiguousarray(lifted[triangles.ravel()]), "color": colour})
+    landmarks = lifted[data.landmarks] if len(data.landmarks) else None
     return {
         "regions": regions,
+        "landmarks": batch_for_shader(point_shader, "POINTS", {"pos": landmarks})
+        if landmarks is not None else None,
         "lines": batch_for_shader(line_shader, "LINES", {"pos": lines}) if len(lines) else None,
         "chosen": batch_for_shader(line_shader, "LINES", {"pos": chosen}) if len(chosen) else None,
         "anchors": batch_for_shader(point_shader, "POINTS", {"pos": anchors})
@@ -139,7 +145,8 @@ def _draw(context):
 
     session = live.live_session()
     positions, source = None, None
-    if session is not None and session.object_name == obj.name and session.positions is not None:
+    if (session is not None and session.object_name == obj.name
+            and session.positions is not None):
         if len(session.positions) == len(data.rest):
             positions, source = session.positions, ("live", data.version)
     if positions is None:
@@ -178,6 +185,14 @@ def _draw(context):
             shader.uniform_float("color", ANCHOR_COLOR)
             gpu.state.point_size_set(ANCHOR_SIZE)
             batches["anchors"].draw(shader)
+            gpu.state.point_size_set(1.0)
+        if batches["landmarks"] is not None:  # the Lanteri constraints' measuring points
+            shader = compat.builtin_shader("POINT_UNIFORM_COLOR")
+            shader.bind()
+            shader.uniform_float("color", LANDMARK_COLOR)
+            gpu.state.depth_test_set("ALWAYS")
+            gpu.state.point_size_set(LANDMARK_SIZE)
+            batches["landmarks"].draw(shader)
             gpu.state.point_size_set(1.0)
     finally:
         gpu.matrix.pop()

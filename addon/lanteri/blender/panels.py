@@ -103,6 +103,7 @@ class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(settings, "show_overlay", text="Borders", toggle=True)
         row.prop(settings, "show_regions", text="Colours", toggle=True)
+        row.operator("lanteri.pick", text="", icon="EYEDROPPER")
 
 
 class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
@@ -133,11 +134,11 @@ class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
             row.enabled = False
             row.operator("lanteri.stylize_live", text="Live …", icon="REC")
         row = layout.row(align=True)
-        row.operator("lanteri.update", icon="FILE_REFRESH")
+        row.operator("lanteri.update", text="Update", icon="FILE_REFRESH")
         block = live.result_key(obj)
         if block is not None:
-            row.operator("lanteri.before_after", icon="HIDE_ON" if block.mute else "HIDE_OFF",
-                         depress=block.mute)
+            row.operator("lanteri.before_after", text="Before" if block.mute else "After",
+                         icon="HIDE_ON" if block.mute else "HIDE_OFF", depress=block.mute)
         row = layout.row(align=True)
         row.operator("lanteri.save_look", icon="EXPORT")
         row.operator("lanteri.apply_look", icon="IMPORT")

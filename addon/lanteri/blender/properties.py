@@ -95,7 +95,7 @@ class LanteriRegionSettings(bpy.types.PropertyGroup):
 def _segment_methods(self, context):
     from . import core
 
-    template = core.api is not None and hasattr(core.api, "fit_template")
+    template = core.has("fit_template")
     return (
         ("TEMPLATE", "Face Template",
          "Fit a face template: the 32 planes of a sculptor's head, named"

@@ -13,7 +13,7 @@ from .meshio import LanteriError
 
 
 def template_available():
-    return core.api is not None and hasattr(core.api, "fit_template")
+    return core.has("fit_template")
 
 
 def effective_method(settings):
@@ -55,8 +55,8 @@ def compute(request, job=None):
     landmarks = {}
     fit_warning = None
     if request.method == "TEMPLATE":
-        fit = api.fit_template(data.V, data.F, landmarks=request.landmarks or None,
-                               progress=progress)
+        fit = core.package().fit_template(data.V, data.F, landmarks=request.landmarks or None,
+                                          progress=progress)
         tri_labels = np.asarray(fit.labels, dtype=np.int32)
         landmarks = {name: int(value["vertex"]) for name, value in fit.landmarks.items()
                      if value.get("vertex") is not None}
