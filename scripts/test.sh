@@ -22,3 +22,6 @@ for python in $(scripts/bpy_venvs.sh --list); do
   echo "== Blender tests (headless, bpy $("$python" -c 'import bpy; print(bpy.app.version_string)'))"
   "$python" tests/blender/run.py -q
 done
+
+echo "== Blender in a window (Xvfb, real mouse and keys with xdotool)"
+/usr/bin/python3 -m pytest -q -p no:cacheprovider tests/gui

@@ -142,7 +142,7 @@ def test_panel_buttons_and_right_click_outside_viewport(segmented):
     driver.invoke_()
     driver.wait_for_setup()
     # no viewport area known: a right-click is the sidebar's, not a cancel
-    assert driver.send("RIGHTMOUSE") == {"RUNNING_MODAL"} or live.live_session() is not None
+    assert driver.send("RIGHTMOUSE") == {"PASS_THROUGH"}  # e.g. a slider's context menu
     assert live.live_session() is not None
     assert bpy.ops.lanteri.live_end(action="FINISH") == {"FINISHED"}
     assert driver.send("TIMER") == {"FINISHED"}

@@ -405,9 +405,7 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
             except LanteriError:
                 obj = None
             return _fail(self, obj, error)
-        if pressed and event.type in {"ESC", "RIGHTMOUSE", "RET", "NUMPAD_ENTER"}:
-            return {"RUNNING_MODAL"}
-        return {"PASS_THROUGH"}
+        return {"PASS_THROUGH"}  # a right-click over the sidebar is the sidebar's
 
     def _tick(self, context):
         rebuild = lambda request: self._start_setup(context, request)  # noqa: E731
