@@ -103,7 +103,7 @@ class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.prop(settings, "show_overlay", text="Borders", toggle=True)
         row.prop(settings, "show_regions", text="Colours", toggle=True)
-        row.operator("lanteri.pick", text="", icon="EYEDROPPER")
+        layout.operator("lanteri.pick", text="Pick Plane or Border", icon="EYEDROPPER")
 
 
 class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
