@@ -11,6 +11,7 @@ from typing import Mapping, Sequence, Union
 import numpy as np
 
 from . import _core
+from .looks import LookSource, _native
 
 InputError = _core.InputError
 LANDMARK_NAMES: tuple = tuple(_core.LANDMARK_NAMES)
@@ -79,6 +80,48 @@ def segment_vsa(V, F, regions: int = 24, seed: int = 0, max_iterations: int = 40
     return _core.segment_vsa(_vertices(V), _faces(F), int(regions), int(seed), int(max_iterations))
 
 
+FitResult = _core.TemplateFitResult
+Cancelled = _core.Cancelled
+AXES = ("x", "y", "z", "-x", "-y", "-z")
+
+
+def fit_template(V, F, up: str = "z", forward: str = "-y", landmarks=None, progress=None,
+                 iterations: int = 10) -> FitResult:
+    """Segments a head scan into the 32 planes of the head by fitting the face template.
+
+    ``up``/``forward``: the scan's axes (Blender's default: the face looks along -Y, Z up), any
+    unit. ``landmarks``: {name: [x, y, z]} in scan coordinates; three or more align the template
+    from them, and each holds the fit. ``progress(fraction, stage)`` is called as it goes and
+    cancels it (raising ``Cancelled``) by returning False.
+
+    Returns ``labels`` (#F plane per face, -1 outside), ``region_names``, ``landmarks`` (name,
+    position, face, barycentric, vertex), ``fit`` (rms, p95, head_height, *_relative, coverage,
+    warnings), ``fitted_template`` and ``template_faces``.
+    """
+    for name, axis in (("up", up), ("forward", forward)):
+        if str(axis).lower().lstrip("+") not in AXES:
+            raise ValueError(f"{name} must be one of {', '.join(AXES)}, got {axis!r}")
+    points = {}
+    for name, p in (landmarks or {}).items():
+        if name not in LANDMARK_NAMES:
+            raise ValueError(f"unknown landmark {name!r}; known: {', '.join(LANDMARK_NAMES)}")
+        p = np.asarray(p, dtype=float)
+        if p.shape != (3,) or not np.isfinite(p).all():
+            raise ValueError(f"landmark {name!r} must be three finite numbers [x, y, z]")
+        points[name] = p
+    if progress is not None and not callable(progress):
+        raise ValueError("progress must be a function (fraction, stage) -> bool")
+    if int(iterations) != iterations or iterations < 1:
+        raise ValueError(f"iterations must be a positive whole number, got {iterations!r}")
+    return _core.fit_template(_vertices(V), _faces(F), str(up), str(forward), points,
+                              int(iterations), progress)
+
+
+def face_template():
+    """The template itself: ``(V, F, labels, plane_names, landmarks)`` (cm, face along -Y, Z up)."""
+    return _core.face_template()
+
+
 def abstract(V, F, labels, chord_tolerance: float = 0.2) -> Abstraction:
     """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles."""
     F = _faces(F)
@@ -86,7 +129,14 @@ def abstract(V, F, labels, chord_tolerance: float = 0.2) -> Abstraction:
 
 
 def builtin_head(subdivisions: int = 6):
-    """A procedural bust the project makes itself: ``(V, F, landmarks)`` (face along -Y, Z up, cm)."""
+    """A procedural bust the project makes itself: ``(V, F, landmarks)`` (face along -Y, Z up, cm).
+
+    ``subdivisions`` (3..8) of an icosahedron set the resolution: 5 -> ~9k vertices, 6 -> ~36k."""
+    low, high = _core.builtin_head_subdivisions
+    if int(subdivisions) != subdivisions or not low <= subdivisions <= high:
+        raise ValueError(
+            f"the built-in head takes subdivisions from {low} to {high} (got {subdivisions!r})"
+        )
     return _core.builtin_head(int(subdivisions))
 
 
@@ -139,13 +189,17 @@ class Stylizer:
                                     float(chord_tolerance), float(default_width), int(levels))
 
     def set_params(self, **params) -> None:
-        """Global controls: exaggeration (lambda_d), planarity (lambda_f), planarize (mu),
-        smoothing (s), lanteri (bool), lanteri_weight, area, edge, vertex, normal."""
-        if "exaggeration" in params and not 0 <= params["exaggeration"] < 3:
-            raise ValueError("exaggeration (lambda_d) must be in [0, 3)")
-        if "planarize" in params and not 0 <= params["planarize"] <= 1:
-            raise ValueError("planarize (mu) must be in [0, 1]")
+        """Global controls by name (``lanteri.CONTROLS``: exaggeration, planarity, area, edge,
+        vertex, normal, lanteri_weight, planarize, smoothing, lanteri); ranges checked there."""
         self._impl.set_params(**params)
+
+    def apply_look(self, look: LookSource, skip_missing: bool = False) -> int:
+        """Sets every control from a look (a dict as ``load_look`` returns, or a file path):
+        globals, per-border and per-region; borders and regions it does not list follow the
+        globals again. Everything is checked first, so a bad look raises and changes nothing.
+        With ``skip_missing``, entries naming a border or region this mesh lacks (a look from
+        another scan) are skipped; returns how many."""
+        return self._impl.apply_look(_native(look), bool(skip_missing))
 
     @property
     def params(self) -> dict:

@@ -110,8 +110,8 @@ class LANTERI_OT_add_head(bpy.types.Operator):
 
     __annotations__ = {
         "subdivisions": IntProperty(
-            name="Detail", description="Subdivision level of the bust (5: about 9k vertices)",
-            default=5, min=2, max=7),
+            name="Detail", description="Subdivision level of the bust: each level about four "
+            "times the vertices", default=5, min=3, max=7),
     }
 
     @classmethod
