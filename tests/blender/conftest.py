@@ -33,6 +33,7 @@ def head():
 
 @pytest.fixture
 def segmented(head):
+    head.lanteri.method = "VSA"  # a chosen number of planes (the face template has 32)
     head.lanteri.region_count = 16
     assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
     return head

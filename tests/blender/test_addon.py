@@ -84,6 +84,7 @@ def test_every_class_is_registered_once():
 
 
 def test_segment_builtin_head(head):
+    head.lanteri.method = "VSA"
     head.lanteri.region_count = 20
     assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
     labels = labels_of(head)
@@ -102,6 +103,7 @@ def test_segment_builtin_head(head):
 
 
 def test_segment_is_deterministic_and_seeded(head):
+    head.lanteri.method = "VSA"
     bpy.ops.lanteri.segment()
     first = labels_of(head)
     bpy.ops.lanteri.segment()
@@ -118,6 +120,7 @@ def test_segment_quads_and_ngons(primitive):
     else:  # 32-gon caps
         bpy.ops.mesh.primitive_cylinder_add(vertices=32, end_fill_type="NGON")
     obj = bpy.context.active_object
+    obj.lanteri.method = "VSA"
     sizes = {len(p.vertices) for p in obj.data.polygons}
     assert max(sizes) >= 4
     obj.lanteri.region_count = 8
@@ -142,6 +145,7 @@ def test_majority_per_polygon():
 
 
 def test_segment_never_touches_the_base_mesh(head):
+    head.lanteri.method = "VSA"
     before = coords(head.data).tobytes()
     bpy.ops.lanteri.segment()
     assert coords(head.data).tobytes() == before
@@ -354,6 +358,7 @@ def test_non_manifold_mesh_is_reported_not_crashed():
     bm.faces.new((edge.verts[0], edge.verts[1], fin))  # a third face on one edge
     bm.to_mesh(mesh)
     bm.free()
+    obj.lanteri.method = "VSA"
     obj.lanteri.region_count = 6
     result = bpy.ops.lanteri.segment()
     assert "non-manifold" in obj.lanteri.warning and obj.lanteri.error == ""

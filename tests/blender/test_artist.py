@@ -165,6 +165,7 @@ def test_undo_during_live_ends_it_without_writing(segmented):
 
 
 def test_segment_then_update_from_a_script(head):
+    head.lanteri.method = "VSA"
     head.lanteri.region_count = 12
     assert bpy.ops.lanteri.segment() == {"FINISHED"}
     head.lanteri.exaggeration = 2.0
@@ -520,3 +521,19 @@ def test_pick_a_plane_and_a_border(segmented):
     assert found is not None and found[0] == "border"
     border = segmented.lanteri.borders[segmented.lanteri.active_border_index]
     assert i in (border.region, border.other) or j in (border.region, border.other)
+
+
+def test_face_template_segments_a_head_and_finds_landmarks(head):
+    from lanteri.blender import regions
+
+    if not regions.template_available():
+        pytest.skip("this build has no lanteri.fit_template")
+    for group in list(head.vertex_groups):  # the template finds the landmarks itself
+        head.vertex_groups.remove(group)
+    head.lanteri.method = "TEMPLATE"
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
+    labels = live.meshio.polygon_labels(head)
+    assert len(np.unique(labels[labels >= 0])) >= 20
+    found = live.meshio.read_landmarks(head)
+    assert {"nose_tip", "chin_tip"} <= set(found)
+    assert bpy.ops.lanteri.update() == {"FINISHED"}, head.lanteri.error

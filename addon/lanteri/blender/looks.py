@@ -74,11 +74,8 @@ def _ranges(settings):
 def validate(look, settings):
     """A normalized copy of ``look`` that fits ``settings``'s ranges; raises LanteriError naming
     the first bad entry. Unknown keys are refused (a typo would otherwise be ignored)."""
-    if shared_format():
-        try:
-            look = core.package().load_look(look)
-        except ValueError as error:
-            raise LanteriError(f"This look cannot be used: {error}") from None
+    if isinstance(look, dict):
+        look = {k: v for k, v in look.items() if k != "description"}  # presets carry one
     if not isinstance(look, dict) or not any(k in look for k in GLOBAL_KEYS + ("borders",)):
         raise LanteriError("This file is not a Lanteri look (as written by Save Look or "
                            "`lanteri stylize --save-params`).")
@@ -86,6 +83,12 @@ def validate(look, settings):
     unknown = sorted(set(look) - known)
     if unknown:
         raise LanteriError(f"The look has an unknown control '{unknown[0]}'.")
+    if shared_format():
+        try:
+            look = core.package().load_look(look)
+        except ValueError as error:  # InputError: one sentence naming the control
+            raise LanteriError(f"This look cannot be used: {error}") from None
+        look = {k: v for k, v in look.items() if k in known}
     ranges = _ranges(settings)
     clean = {}
     for name in GLOBAL_KEYS:

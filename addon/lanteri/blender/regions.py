@@ -42,6 +42,28 @@ class Request:
         self.landmarks = meshio.read_landmarks(obj)
 
 
+def _field(item, name, default=None):
+    """``item[name]`` or ``item.name``: the template fit's results as dicts or as objects."""
+    if isinstance(item, dict):
+        return item.get(name, default)
+    return getattr(item, name, default)
+
+
+def _found_landmarks(found):
+    """(name, vertex) pairs from the fit's landmarks ({name: {...}} or a list of records)."""
+    items = found.items() if isinstance(found, dict) else ((_field(f, "name"), f) for f in found)
+    for name, record in items:
+        vertex = _field(record, "vertex")
+        if name and vertex is not None and int(vertex) >= 0:
+            yield str(name), int(vertex)
+
+
+def _fit_warnings(quality):
+    warnings = _field(quality, "warnings") or []
+    single = _field(quality, "warning")
+    return ([single] if single else []) + [str(w) for w in warnings]
+
+
 def prepare(obj):
     return Request(obj)
 
@@ -55,12 +77,13 @@ def compute(request, job=None):
     landmarks = {}
     fit_warning = None
     if request.method == "TEMPLATE":
-        fit = core.package().fit_template(data.V, data.F, landmarks=request.landmarks or None,
-                                          progress=progress)
+        known = {name: data.V[vertex].tolist() for name, vertex in request.landmarks.items()}
+        fit = core.package().fit_template(data.V, data.F, up="z", forward="-y",
+                                          landmarks=known or None, progress=progress)
         tri_labels = np.asarray(fit.labels, dtype=np.int32)
-        landmarks = {name: int(value["vertex"]) for name, value in fit.landmarks.items()
-                     if value.get("vertex") is not None}
-        fit_warning = fit.fit.get("warning")
+        landmarks = {name: vertex for name, vertex in _found_landmarks(fit.landmarks)
+                     if name not in request.landmarks}  # the artist's own groups stay
+        fit_warning = " ".join(_fit_warnings(fit.fit))
     elif request.method == "FACE_SETS":
         values, per_polygon = np.unique(request.face_sets, return_inverse=True)
         tri_labels = per_polygon.astype(np.int32)[data.tri_polygon]
