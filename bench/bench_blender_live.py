@@ -73,6 +73,7 @@ def bench(name, build):
     from lanteri.blender import meshio
 
     meshio.write_landmarks(obj, landmarks or {})
+    obj.lanteri.method = "VSA"  # 24 planes, as the README's speed table (not the face template)
     obj.lanteri.region_count = 24
     t = time.perf_counter()
     assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
