@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what Lanteri needs from Debian 12 and builds it (Release) into build/.
 #   scripts/setup.sh          core: the library, the `lanteri` CLI, the Python extension
+#   scripts/setup.sh --render also Blender, which renders the main job's report
 #   scripts/setup.sh --all    also what the test suite needs (GoogleTest, pytest, Blender, Xvfb,
 #                             xdotool, and the bpy module of Blender 4.2+ in build/venv-bpy-*)
 set -euo pipefail
@@ -11,6 +12,7 @@ core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-de
 extra=(python3-pytest python3-pyflakes clang-format blender xvfb xdotool python3-venv)
 wanted=("${core[@]}")
 [[ "${1:-}" == "--all" ]] && wanted+=("${extra[@]}")
+[[ "${1:-}" == "--render" ]] && wanted+=(blender)  # the main job's report renders with Blender
 
 missing=()
 for p in "${wanted[@]}"; do
