@@ -52,10 +52,10 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
   return b;
 }
 
-// The faces whose corners are all at least 5 degrees: slivers (a scan's noisy centroid splits)
-// flip under any smooth deformation, so unfold() watches only these.
+// The faces whose corners are all at least 1 degree: needles (a scan's noisy centroid splits) flip
+// under any smooth deformation, so unfold() watches only the others.
 MatrixX3i well_shaped_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
-  const double min_cos = std::cos(175.0 * M_PI / 180.0), max_cos = std::cos(5.0 * M_PI / 180.0);
+  const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);
   std::vector<int> keep;
   for (int f = 0; f < int(F.rows()); ++f) {
     bool ok = true;
@@ -437,10 +437,12 @@ const MatrixX3f& Stylizer::update() {
     blend();
     // Where the correction folds triangles, scale it down region by region; the Lanteri
     // constraints see the scaled correction, so re-solve (warm) when they are on.
-    for (int pass = 0; pass < 3 && unfold(); ++pass) {
+    for (int pass = 0; pass < 6 && unfold(); ++pass) {
       if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) {
         solver_->set_correction_scale(unfold_scale_);
+        const int iterations = last_solved_ ? last_solve_.iterations : 0;
         last_solve_ = solver_->solve();
+        last_solve_.iterations += iterations;
         last_solved_ = true;
         refresh_transforms();
       }

@@ -72,11 +72,12 @@ def test_stylizer_starts_at_the_table_defaults(head):
 def test_a_cli_look_round_trips_through_python(tmp_path, head, head_border):
     *_, labels_path = head
     saved = tmp_path / "cli.json"
-    cli("stylize", "builtin:head:4", "--preset", "sculpted", "--exaggeration", 1.7,
+    cli("stylize", "builtin:head:4", "--preset", "sculpted", "--exaggeration", 1.3,
         "-o", tmp_path / "out.ply", "--save-params", saved)
     on_disk = json.loads(saved.read_text())
     assert set(GLOBALS) <= set(on_disk)  # planarity, area, edge, normal included
-    assert on_disk["exaggeration"] == 1.7 and on_disk["planarize"] == 0.3
+    assert on_disk["exaggeration"] == 1.3
+    assert on_disk["planarize"] == lanteri.preset("sculpted")["planarize"]
     look = lanteri.load_look(saved)
     assert look == on_disk
     again = tmp_path / "python.json"
@@ -236,7 +237,8 @@ def test_cli_presets_and_their_errors(tmp_path):
     cli("stylize", "builtin:head:4", "--preset", "sculpted", "--exaggeration", 0.5,
         "-o", tmp_path / "x.ply", "--save-params", look)
     saved = lanteri.load_look(look)
-    assert saved["exaggeration"] == 0.5 and saved["planarize"] == 0.3
+    assert saved["exaggeration"] == 0.5
+    assert saved["planarize"] == lanteri.preset("sculpted")["planarize"]
 
 
 def test_readme_table_is_the_control_table():

@@ -45,18 +45,26 @@ def test_angles_grow_with_exaggeration(corpus):
     assert rest < means[0] and all(np.diff(means) > 0), (rest, means)
 
 
+def region_flatness(P, F, labels) -> float:
+    """RMS distance of each region's vertices to the region's own best-fit plane."""
+    squares, count = 0.0, 0
+    for r in np.unique(labels[labels >= 0]):
+        points = P[np.unique(F[labels == r])].astype(np.float64)
+        centred = points - points.mean(0)
+        squares += np.linalg.svd(centred, compute_uv=False)[-1] ** 2
+        count += len(points)
+    return float(np.sqrt(squares / count))
+
+
 def test_planarization_flattens_regions(corpus):
+    # Flatness is measured against each region's own plane on the output: with landmarks, the
+    # Lanteri constraints (which see planarization) turn the planes a little as they flatten.
     V, F, labels, s = make(corpus)
-    a = s.abstraction
-    n = a.region_normals[a.labels]  # per face
-    c = a.region_centroids[a.labels]
+    labels = np.asarray(s.abstraction.labels)
     rms = []
     for mu in (0.0, 0.5, 1.0):
         s.set_params(exaggeration=0.0, planarize=mu)
-        P = s.update()
-        # Distance of each face's vertices to its region's plane.
-        d = np.einsum("fk,fvk->fv", n, P[F] - c[:, None, :])
-        rms.append(np.sqrt(np.mean(d**2)))
+        rms.append(region_flatness(s.update(), F, labels))
     assert rms[0] > rms[1] > rms[2], rms
     assert rms[2] < 0.6 * rms[0], rms
 
