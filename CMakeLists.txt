@@ -13,6 +13,18 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(LANTERI_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LANTERI_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(LANTERI_BUILD_PYTHON "Build the pybind11 extension for /usr/bin/python3" ON)
+# Reliability builds (scripts/sanitize.sh, scripts/fuzz.sh): AddressSanitizer + UBSan on every
+# target, and the libFuzzer targets of tests/fuzz (clang only).
+option(LANTERI_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LANTERI_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+# Where the extension lands; a sanitizer build puts its own beside itself, not in the add-on.
+set(LANTERI_PYTHON_OUTPUT_DIR "${PROJECT_SOURCE_DIR}/addon/lanteri" CACHE PATH
+    "Folder the _core extension is written to")
+if(LANTERI_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Blender loads Debian's /usr/bin/python3; a pyenv python3 earlier on PATH must not be picked.
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
@@ -39,6 +51,10 @@ if(LANTERI_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(LANTERI_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(LANTERI_BUILD_BENCH)

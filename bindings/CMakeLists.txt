@@ -3,5 +3,6 @@
 pybind11_add_module(_core module.cpp bind_mesh.cpp bind_regions.cpp bind_stylizer.cpp)
 target_link_libraries(_core PRIVATE lanteri_core)
 set_target_properties(_core PROPERTIES
-  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/addon/lanteri
-  LIBRARY_OUTPUT_DIRECTORY_RELEASE ${PROJECT_SOURCE_DIR}/addon/lanteri)
+  LIBRARY_OUTPUT_DIRECTORY ${LANTERI_PYTHON_OUTPUT_DIR}
+  LIBRARY_OUTPUT_DIRECTORY_RELEASE ${LANTERI_PYTHON_OUTPUT_DIR}
+  LIBRARY_OUTPUT_DIRECTORY_RELWITHDEBINFO ${LANTERI_PYTHON_OUTPUT_DIR})

@@ -7,7 +7,10 @@ namespace lanteri::bindings {
 void bind_regions(py::module_& m) {
   m.def(
       "segment_vsa",
-      [](VRef V, FRef F, int regions, unsigned seed, int max_iterations) {
+      [](VRef V_in, FRef F_in, int regions, unsigned seed, int max_iterations) {
+        // Copies, taken with the GIL held: another thread may change the arrays meanwhile.
+        const MatrixX3d V = V_in;
+        const MatrixX3i F = F_in;
         check_arrays(V, F);
         py::gil_scoped_release release;
         SurfaceTopology topo(F, int(V.rows()));
@@ -104,7 +107,9 @@ void bind_regions(py::module_& m) {
 
   m.def(
       "abstract",
-      [](VRef V, FRef F, const std::vector<int>& labels, double chord_tolerance) {
+      [](VRef V_in, FRef F_in, const std::vector<int>& labels, double chord_tolerance) {
+        const MatrixX3d V = V_in;  // copies, as in segment_vsa
+        const MatrixX3i F = F_in;
         check_arrays(V, F);
         py::gil_scoped_release release;
         SurfaceTopology topo(F, int(V.rows()));

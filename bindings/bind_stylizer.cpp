@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "bindings.h"
+#include "guard.h"
 #include "stylizer.h"
 
 namespace lanteri::bindings {
@@ -52,13 +53,17 @@ void bind_stylizer(py::module_& m) {
              PyramidOptions p;
              p.default_width = default_width;
              p.levels = levels;
+             // Copies, taken with the GIL held: another thread may change the arrays meanwhile.
+             const MatrixX3d V_copy = V;
+             const MatrixX3i F_copy = F;
              py::gil_scoped_release release;
-             return std::make_unique<Stylizer>(V, F, labels, landmarks, a, p);
+             return std::make_unique<Stylizer>(V_copy, F_copy, labels, landmarks, a, p);
            }),
            py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
            py::arg("chord_tolerance") = 0.2, py::arg("default_width") = 0.03, py::arg("levels") = 9)
       .def("set_params",
-           [](Stylizer& s, const py::kwargs& kw) {
+           [](py::handle self, const py::kwargs& kw) {
+             Stylizer& s = checked(self);
              StyleParams p = s.params();
              for (auto item : kw) {
                const std::string key = py::str(item.first);
@@ -73,15 +78,17 @@ void bind_stylizer(py::module_& m) {
              s.set_params(p);
            })
       .def_property_readonly("params",
-                             [](const Stylizer& s) {
+                             [](py::handle self) {
+                               const Stylizer& s = checked(self);
                                py::dict d = py::cast(style_param_values(s.params()));
                                d["lanteri"] = s.params().coarse.lanteri;
                                return d;
                              })
       .def(
           "set_border",
-          [](Stylizer& s, int i, int j, std::optional<double> exaggeration,
+          [](py::handle self, int i, int j, std::optional<double> exaggeration,
              std::optional<double> smoothing) {
+            Stylizer& s = checked(self);
             s.set_border(i, j, exaggeration.value_or(std::nan("")),
                          smoothing.value_or(std::nan("")));
           },
@@ -89,15 +96,17 @@ void bind_stylizer(py::module_& m) {
           py::arg("smoothing") = py::none())
       .def(
           "set_region",
-          [](Stylizer& s, int r, std::optional<double> planarize) {
+          [](py::handle self, int r, std::optional<double> planarize) {
+            Stylizer& s = checked(self);
             s.set_region(r, planarize.value_or(std::nan("")));
           },
           py::arg("r"), py::arg("planarize") = py::none())
       .def("update",
            [](py::object self) {
-             Stylizer& s = self.cast<Stylizer&>();
+             Stylizer& s = checked(self);
              const MatrixX3f* out;
              {
+               UpdatingScope updating(s);  // outlives the release: cleared with the GIL held
                py::gil_scoped_release release;
                out = &s.update();
              }
@@ -110,9 +119,10 @@ void bind_stylizer(py::module_& m) {
              return view;
            })
       .def_property_readonly("last_solve",
-                             [](const Stylizer& s) { return report_dict(s.last_solve()); })
+                             [](py::handle s) { return report_dict(checked(s).last_solve()); })
       .def_property_readonly("timings",
-                             [](const Stylizer& s) {
+                             [](py::handle self) {
+                               const Stylizer& s = checked(self);
                                const auto& t = s.last_timings();
                                py::dict d;
                                d["solve"] = t.solve;
@@ -123,45 +133,50 @@ void bind_stylizer(py::module_& m) {
                                d["smoothing_regions"] = s.last_smoothing_domains();
                                return d;
                              })
-      .def_readonly("setup_seconds", &Stylizer::setup_seconds)
-      .def_property_readonly("memory_bytes", &Stylizer::bytes)
-      .def_property_readonly("warnings", &Stylizer::warnings)
+      .def_property_readonly("setup_seconds", [](py::handle s) { return checked(s).setup_seconds; })
+      .def_property_readonly("memory_bytes", [](py::handle s) { return checked(s).bytes(); })
+      .def_property_readonly("warnings", [](py::handle s) { return checked(s).warnings(); })
       .def_property_readonly(
-          "abstraction", [](const Stylizer& s) { return &s.abstraction(); },
+          "abstraction", [](py::handle s) { return &checked(s).abstraction(); },
           // A view into the Stylizer (kept alive by it), not a copy: overlays read it every draw.
           py::return_value_policy::reference_internal)
       .def_property_readonly("anchors_input",
-                             [](const Stylizer& s) { return s.solver().input_anchors(); })
+                             [](py::handle s) { return checked(s).solver().input_anchors(); })
       .def_property_readonly("anchors_rest",
-                             [](const Stylizer& s) { return s.solver().rest_anchors(); })
+                             [](py::handle s) { return checked(s).solver().rest_anchors(); })
       .def_property_readonly("anchors_current",
-                             [](const Stylizer& s) { return s.solver().current_anchors(); })
+                             [](py::handle s) { return checked(s).solver().current_anchors(); })
       .def_property_readonly("region_normals_rest",
-                             [](const Stylizer& s) { return rows(s.solver().rest_normals()); })
-      .def_property_readonly("region_normals_current",
-                             [](const Stylizer& s) { return rows(s.solver().current_normals()); })
-      .def_property_readonly("region_centroids_rest",
-                             [](const Stylizer& s) { return rows(s.solver().rest_centroids()); })
-      .def_property_readonly("region_centroids_current",
-                             [](const Stylizer& s) { return rows(s.solver().current_centroids()); })
+                             [](py::handle s) { return rows(checked(s).solver().rest_normals()); })
+      .def_property_readonly(
+          "region_normals_current",
+          [](py::handle s) { return rows(checked(s).solver().current_normals()); })
+      .def_property_readonly(
+          "region_centroids_rest",
+          [](py::handle s) { return rows(checked(s).solver().rest_centroids()); })
+      .def_property_readonly(
+          "region_centroids_current",
+          [](py::handle s) { return rows(checked(s).solver().current_centroids()); })
       .def_property_readonly("smoothing_field",
-                             [](const Stylizer& s) {
+                             [](py::handle self) {
+                               const Stylizer& s = checked(self);
                                return py::array_t<float>(py::ssize_t(s.smoothing_field().size()),
                                                          s.smoothing_field().data());
                              })
       .def_property_readonly("smoothing_levels",
-                             [](const Stylizer& s) { return s.pyramid().level_widths(); })
+                             [](py::handle s) { return checked(s).pyramid().level_widths(); })
       .def_property_readonly("max_smoothing",
-                             [](const Stylizer& s) { return s.pyramid().max_smoothing(); })
+                             [](py::handle s) { return checked(s).pyramid().max_smoothing(); })
       .def_property_readonly("pyramid_iterations",
-                             [](const Stylizer& s) { return s.pyramid().iterations(); })
+                             [](py::handle s) { return checked(s).pyramid().iterations(); })
       .def_property_readonly("measures",
-                             [](const Stylizer& s) {
+                             [](py::handle self) {
+                               const Stylizer& s = checked(self);
                                std::vector<std::string> out;
                                for (const auto& m : s.measures()) out.push_back(m.label());
                                return out;
                              })
-      .def("measure_changes", [](const Stylizer& s, VRef P) { return s.measure_changes(P); });
+      .def("measure_changes", [](py::handle s, VRef P) { return checked(s).measure_changes(P); });
 }
 
 }  // namespace lanteri::bindings

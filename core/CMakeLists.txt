@@ -2,6 +2,7 @@
 #   mesh -> regions -> abstraction -> stylization (coarse solve) -> transfer
 add_library(lanteri_core STATIC
   mesh/mesh.cpp
+  mesh/mesh_io.cpp
   mesh/builtin.cpp
   regions/region_graph.cpp
   regions/vsa.cpp

@@ -76,6 +76,11 @@ double segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
 
 Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
                               const std::vector<int>& labels, const AbstractionOptions& options) {
+  if (!(options.chord_tolerance >= 0) || !std::isfinite(options.chord_tolerance))
+    throw InputError(
+        "chord_tolerance must be a finite number >= 0 (a fraction of a region's size), "
+        "got " +
+        std::to_string(options.chord_tolerance));
   Abstraction abs;
   abs.graph = build_region_graph(V, F, topo, labels);
   const RegionGraph& g = abs.graph;
@@ -261,7 +266,7 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
       list.erase(std::unique(list.begin(), list.end()), list.end());
     }
 
-    int folded = 0;
+    int folded = 0, collinear = 0;
     std::set<std::pair<size_t, int>> crossing;  // (polyline, segment) to split
     for (int r = 0; r < K; ++r) {
       if (abs.region_loop_edges[size_t(r)].empty() || abs.plane_normal.row(r).isZero()) continue;
@@ -280,6 +285,12 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
       }
       for (const auto& e : abs.region_loop_edges[size_t(r)])
         if (handle[e[0]] != handle[e[1]]) cdt.insert_constraint(handle[e[0]], handle[e[1]]);
+      // Anchors all on one line (a flat region whose border is straight where it was sampled)
+      // give a triangulation without faces: there is nothing to display, and no domain to mark.
+      if (cdt.dimension() < 2) {
+        ++collinear;
+        continue;
+      }
       mark_domains(cdt);
       const bool bad = int(cdt.number_of_vertices()) != int(abs.region_anchors[size_t(r)].size());
       for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
@@ -325,6 +336,10 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
       }
     previous_crossings = crossing.size();
     if (!changed) {
+      if (collinear)
+        abs.warnings.push_back(std::to_string(collinear) +
+                               " regions have all their anchors on one line; they get no display "
+                               "triangles (use fewer regions on flat parts)");
       if (folded)
         abs.warnings.push_back(std::to_string(folded) +
                                " regions have borders that cross in their own plane; their display "

@@ -1,37 +1,17 @@
 #include "mesh/mesh.h"
 
-#include <OpenMesh/Core/IO/IOManager.hh>
-#include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Core/IO/importer/ImporterT.hh>
-#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <numeric>
 #include <sstream>
 
+#include "mesh/mesh_io.h"
+
 namespace lanteri {
 namespace {
-
-struct DoubleTraits : public OpenMesh::DefaultTraits {
-  using Point = OpenMesh::Vec3d;
-};
-using PolyMesh = OpenMesh::PolyMesh_ArrayKernelT<DoubleTraits>;
-
-// Records the polygons a reader hands over, in file order, without inserting them into the
-// halfedge kernel (which would drop or split non-manifold faces and so break the 1:1 mapping).
-class RecordingImporter : public OpenMesh::IO::ImporterT<PolyMesh> {
- public:
-  explicit RecordingImporter(PolyMesh& mesh) : ImporterT<PolyMesh>(mesh) {}
-  OpenMesh::FaceHandle add_face(const VHandles& indices) override {
-    std::vector<int> polygon(indices.size());
-    for (size_t k = 0; k < indices.size(); ++k) polygon[k] = indices[k].idx();
-    polygons.push_back(std::move(polygon));
-    return OpenMesh::FaceHandle();
-  }
-  std::vector<std::vector<int>> polygons;
-};
 
 struct UnionFind {
   std::vector<int> parent;
@@ -58,106 +38,95 @@ std::string lower_extension(const std::string& path) {
 }  // namespace
 
 TriangleMesh load_mesh(const std::string& path) {
-  {
-    std::ifstream probe(path);
-    if (!probe) throw InputError("cannot open '" + path + "': check the path and permissions");
-  }
   const std::string ext = lower_extension(path);
   if (ext != "obj" && ext != "ply" && ext != "stl" && ext != "off")
     throw InputError("'" + path + "' is not a mesh format Lanteri reads: use OBJ, PLY, STL or OFF");
-  PolyMesh mesh;
-  RecordingImporter importer(mesh);
-  OpenMesh::IO::Options options;
-  if (!OpenMesh::IO::IOManager().read(path, importer, options))
-    throw InputError("could not read '" + path + "': the file is damaged or not a valid ." + ext);
-
-  if (ext == "obj") {
-    // OpenMesh's OBJ reader skips vertex lines it cannot parse ("nan", "inf", typos), which
-    // would shift every later index: count them and refuse the file instead.
-    std::ifstream in(path);
-    std::string line;
-    size_t vertex_lines = 0;
-    while (std::getline(in, line))
-      vertex_lines += line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t');
-    if (vertex_lines != mesh.n_vertices())
-      throw InputError("'" + path + "': " + std::to_string(vertex_lines - mesh.n_vertices()) +
-                       " vertex lines could not be read (NaN, inf or malformed numbers): fix or "
-                       "delete those vertices first");
-  }
+  const PolygonSoup soup = read_polygons(read_file_bytes(path), ext, path);
   TriangleMesh out;
-  out.V.resize(static_cast<Eigen::Index>(mesh.n_vertices()), 3);
-  for (const auto vh : mesh.vertices()) {
-    const auto& p = mesh.point(vh);
-    out.V.row(vh.idx()) << p[0], p[1], p[2];
-  }
+  out.V = Eigen::Map<const MatrixX3d>(soup.xyz.data(), Eigen::Index(soup.vertex_count()), 3);
   size_t triangles = 0;
-  for (const auto& poly : importer.polygons) triangles += poly.size() >= 3 ? poly.size() - 2 : 0;
+  for (size_t p = 0; p < soup.polygon_count(); ++p)
+    triangles += soup.polygon_offsets[p + 1] - soup.polygon_offsets[p] - 2;
   out.F.resize(static_cast<Eigen::Index>(triangles), 3);
   out.source_polygon.reserve(triangles);
   Eigen::Index t = 0;
-  for (size_t p = 0; p < importer.polygons.size(); ++p) {
-    const auto& poly = importer.polygons[p];
-    for (size_t k = 1; k + 1 < poly.size(); ++k) {
+  for (size_t p = 0; p < soup.polygon_count(); ++p) {
+    const int* poly = soup.polygon_vertices.data() + soup.polygon_offsets[p];
+    const size_t n = soup.polygon_offsets[p + 1] - soup.polygon_offsets[p];
+    for (size_t k = 1; k + 1 < n; ++k) {
       out.F.row(t++) << poly[0], poly[k], poly[k + 1];
       out.source_polygon.push_back(static_cast<int>(p));
     }
   }
-  out.polygon_count = static_cast<int>(importer.polygons.size());
+  out.polygon_count = static_cast<int>(soup.polygon_count());
   check_arrays(out.V, out.F);
   return out;
 }
+
+namespace {
+
+template <typename T>
+void append(std::string& out, const T& x) {
+  out.append(reinterpret_cast<const char*>(&x), sizeof x);
+}
+
+// Shortest text that reads back as the same double.
+void append_number(std::string& out, double x) {
+  char buffer[32];
+  const auto r = std::to_chars(buffer, buffer + sizeof buffer, x);
+  out.append(buffer, r.ptr);
+}
+
+std::string encode_obj(const MatrixX3d& V, const MatrixX3i& F) {
+  std::string out;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    out += 'v';
+    for (int k = 0; k < 3; ++k) {
+      out += ' ';
+      append_number(out, V(i, k));
+    }
+    out += '\n';
+  }
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    out += "f " + std::to_string(F(f, 0) + 1) + ' ' + std::to_string(F(f, 1) + 1) + ' ' +
+           std::to_string(F(f, 2) + 1) + '\n';
+  return out;
+}
+
+std::string encode_ply(const MatrixX3d& V, const MatrixX3i& F,
+                       const std::vector<int>* face_region) {
+  std::ostringstream header;
+  header << "ply\nformat binary_little_endian 1.0\ncomment written by lanteri\n"
+         << "element vertex " << V.rows()
+         << "\nproperty float x\nproperty float y\nproperty float z\n"
+         << "element face " << F.rows() << "\nproperty list uchar int vertex_indices\n";
+  if (face_region) header << "property int region\n";
+  header << "end_header\n";
+  std::string out = header.str();
+  out.reserve(out.size() + size_t(V.rows()) * 12 + size_t(F.rows()) * (face_region ? 17 : 13));
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    for (int k = 0; k < 3; ++k) append(out, static_cast<float>(V(i, k)));
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    append(out, uint8_t(3));
+    for (int k = 0; k < 3; ++k) append(out, int32_t(F(f, k)));
+    if (face_region) append(out, int32_t((*face_region)[static_cast<size_t>(f)]));
+  }
+  return out;
+}
+
+}  // namespace
 
 void save_mesh(const std::string& path, const MatrixX3d& V, const MatrixX3i& F,
                const std::vector<int>* face_region) {
   const std::string ext = lower_extension(path);
   if (face_region && face_region->size() != static_cast<size_t>(F.rows()))
     throw InputError("internal: one region label per face is needed to write '" + path + "'");
-  if (ext == "obj") {
-    std::ofstream out(path);
-    if (!out) throw InputError("cannot write '" + path + "': check the folder exists");
-    char line[128];
-    for (Eigen::Index i = 0; i < V.rows(); ++i) {
-      std::snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", V(i, 0), V(i, 1), V(i, 2));
-      out << line;
-    }
-    for (Eigen::Index f = 0; f < F.rows(); ++f)
-      out << "f " << F(f, 0) + 1 << ' ' << F(f, 1) + 1 << ' ' << F(f, 2) + 1 << '\n';
-    if (!out) throw InputError("writing '" + path + "' failed: is the disk full?");
-    return;
-  }
-  if (ext != "ply") throw InputError("output '" + path + "' must end in .ply or .obj");
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError("cannot write '" + path + "': check the folder exists");
-  out << "ply\nformat binary_little_endian 1.0\ncomment written by lanteri\n"
-      << "element vertex " << V.rows() << "\nproperty float x\nproperty float y\nproperty float z\n"
-      << "element face " << F.rows() << "\nproperty list uchar int vertex_indices\n";
-  if (face_region) out << "property int region\n";
-  out << "end_header\n";
-  std::vector<char> buffer;
-  buffer.reserve(static_cast<size_t>(V.rows()) * 12);
-  for (Eigen::Index i = 0; i < V.rows(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      const float x = static_cast<float>(V(i, k));
-      buffer.insert(buffer.end(), reinterpret_cast<const char*>(&x),
-                    reinterpret_cast<const char*>(&x) + 4);
-    }
-  out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-  buffer.clear();
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    buffer.push_back(3);
-    for (int k = 0; k < 3; ++k) {
-      const int32_t v = F(f, k);
-      buffer.insert(buffer.end(), reinterpret_cast<const char*>(&v),
-                    reinterpret_cast<const char*>(&v) + 4);
-    }
-    if (face_region) {
-      const int32_t r = (*face_region)[static_cast<size_t>(f)];
-      buffer.insert(buffer.end(), reinterpret_cast<const char*>(&r),
-                    reinterpret_cast<const char*>(&r) + 4);
-    }
-  }
-  out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-  if (!out) throw InputError("writing '" + path + "' failed: is the disk full?");
+  if (ext == "obj")
+    write_file_atomically(path, encode_obj(V, F));
+  else if (ext == "ply")
+    write_file_atomically(path, encode_ply(V, F, face_region));
+  else
+    throw InputError("output '" + path + "' must end in .ply or .obj");
 }
 
 void check_arrays(const MatrixX3d& V, const MatrixX3i& F) {

@@ -48,8 +48,10 @@ std::vector<int> split_patches(const SurfaceTopology& topo, std::vector<int> lab
       std::string moved;
       for (size_t p = 1; p < ps.size(); ++p) {
         new_label_of_patch[size_t(ps[p])] = next;
-        moved += (p > 1 ? ", " : "") + std::to_string(next++);
+        if (p <= 8) moved += (p > 1 ? ", " : "") + std::to_string(next);
+        ++next;
       }
+      if (ps.size() > 9) moved += " ... " + std::to_string(next - 1);
       warnings.push_back("region " + std::to_string(label) + " was in " +
                          std::to_string(ps.size()) + " separate patches; the smaller ones became " +
                          "regions " + moved);
@@ -74,11 +76,21 @@ RegionGraph build_region_graph(const MatrixX3d& V, const MatrixX3i& F, const Sur
     if (l < -1)
       throw InputError("region label " + std::to_string(l) +
                        " is invalid: labels are 0..K-1, or -1 for faces left out");
+    if (l >= kMaxRegions)
+      throw InputError("region label " + std::to_string(l) +
+                       " is too large: number regions 0..K-1 " + "with K at most " +
+                       std::to_string(kMaxRegions));
     K = std::max(K, l + 1);
   }
   if (K == 0) throw InputError("every face is labelled -1 (outside): there is nothing to stylize");
   g.labels = split_patches(topo, input_labels, K, g.warnings);
   for (int l : g.labels) g.region_count = std::max(g.region_count, l + 1);
+  if (g.region_count > kMaxRegions)
+    throw InputError("the labels make " + std::to_string(g.region_count) +
+                     " regions once each label is split into its connected patches; Lanteri "
+                     "handles at most " +
+                     std::to_string(kMaxRegions) +
+                     ": give each region one connected patch (or segment again)");
   const int R = g.region_count;
   g.region_faces.assign(size_t(R), 0);
   g.region_area.assign(size_t(R), 0.0);
@@ -150,7 +162,9 @@ RegionGraph build_region_graph(const MatrixX3d& V, const MatrixX3i& F, const Sur
   // Chain each pair's directed edges into polylines broken at corners and branch points.
   std::unordered_map<int, std::vector<int>> out_edges;  // vertex -> indices into edge list
   std::unordered_map<int, int> degree;
-  for (auto& [key, list] : pair_edges) {
+  for (auto& pair : pair_edges) {
+    const auto& key = pair.first;
+    auto& list = pair.second;
     // Pairs involving only outside faces are never stylized.
     out_edges.clear();
     degree.clear();
@@ -200,11 +214,13 @@ RegionGraph build_region_graph(const MatrixX3d& V, const MatrixX3i& F, const Sur
   for (const auto& b : g.borders)
     if (b.other >= 0) lengths[{b.region, b.other}] += b.length;
   for (const auto& [key, len] : lengths) g.adjacency.push_back({key.first, key.second, len});
+  std::vector<char> has_border(size_t(R), 0);
+  for (const auto& b : g.borders)
+    for (int side : {b.region, b.other})
+      if (side >= 0) has_border[size_t(side)] = 1;
   for (int r = 0; r < R; ++r) {
     if (g.region_faces[size_t(r)] == 0) continue;
-    bool has_border = false;
-    for (const auto& b : g.borders) has_border |= (b.region == r || b.other == r);
-    if (!has_border)
+    if (!has_border[size_t(r)])
       g.warnings.push_back("region " + std::to_string(r) +
                            " has no border: it covers a closed part on its own and stays as it is");
   }

@@ -12,6 +12,9 @@ namespace lanteri {
 // Side codes used alongside region ids (>= 0) on a border.
 constexpr int kOutside = -1;       // faces labelled -1: never stylized, transform = identity
 constexpr int kOpenBoundary = -2;  // no face: the mesh's open boundary or a non-manifold edge
+// Most regions a labelling may have after splitting: region ids are stored in 16 bits when
+// blending (one is kept for the outside).
+constexpr int kMaxRegions = 65000;
 
 // A maximal run of border edges between the same two sides.
 struct BorderPolyline {
@@ -41,7 +44,8 @@ struct RegionGraph {
 
 // Builds the region graph. A label covering several separate patches is split: the largest
 // patch keeps the label and the others become new regions K, K+1, ... (reported in warnings).
-// Throws InputError for labels of the wrong length or below -1.
+// Throws InputError for labels of the wrong length or below -1, or for more than kMaxRegions
+// regions after splitting.
 RegionGraph build_region_graph(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
                                const std::vector<int>& labels);
 

@@ -43,6 +43,9 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
   if (K < 1 || K > nF)
     throw InputError("VSA needs between 1 and " + std::to_string(nF) +
                      " regions for this mesh; got " + std::to_string(K));
+  if (options.max_iterations < 1)
+    throw InputError("VSA needs at least one iteration; got max_iterations = " +
+                     std::to_string(options.max_iterations));
   const FaceGeometry geom = face_geometry(V, F);
   const double total_area = geom.area.sum();
   if (!(total_area > 0))

@@ -132,7 +132,7 @@ def test_bad_files(tmp_path):
     bad = tmp_path / "nan.obj"
     bad.write_text("v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n")
     p = run("segment", bad, "-o", tmp_path / "x.ply", check=False)
-    assert p.returncode == 3 and "NaN" in p.stderr and "could not be read" in p.stderr
+    assert p.returncode == 3 and "NaN" in p.stderr and "line 2" in p.stderr
     empty = tmp_path / "empty.obj"
     empty.write_text("# nothing\n")
     p = run("segment", empty, "-o", tmp_path / "x.ply", check=False)
