@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "abstraction/abstraction.h"
+#include "checked_io.h"
 #include "mesh/builtin.h"
 #include "mesh/mesh.h"
 #include "regions/vsa.h"
@@ -16,14 +17,11 @@
 
 using json = nlohmann::json;
 using namespace lanteri;
+using lanteri::cli::UsageError;
 
 namespace {
 
 constexpr int kUsage = 2, kInput = 3, kInternal = 4;
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 const char* kMainHelp = R"(lanteri - sculptural stylization of 3D head scans
 
@@ -121,9 +119,9 @@ Args parse(int argc, char** argv) {
     else if (arg == "--method")
       a.method = value();
     else if (arg == "--regions")
-      a.regions = int(parse_number(arg, value()));
+      a.regions = int(cli::parse_whole_number(arg, value(), 0, INT32_MAX));
     else if (arg == "--seed")
-      a.seed = unsigned(parse_number(arg, value()));
+      a.seed = unsigned(cli::parse_whole_number(arg, value(), 0, UINT32_MAX));
     else if (arg == "--labels-out" && a.command == "segment")
       a.labels_out = value();
     else if (arg == "--labels" && a.command == "stylize")
@@ -177,7 +175,7 @@ Loaded load_input(const std::string& input) {
     int subdivisions = 6;
     if (input.size() > 12) {
       if (input[12] != ':') throw UsageError("builtin input is builtin:head or builtin:head:N");
-      subdivisions = int(parse_number("builtin:head:N", input.substr(13)));
+      subdivisions = int(cli::parse_whole_number("builtin:head:N", input.substr(13), 0, 99));
       if (subdivisions < 4 || subdivisions > 8)
         throw UsageError("builtin:head:N takes N from 4 to 8");
     }
@@ -200,8 +198,7 @@ std::vector<int> read_labels(const std::string& path, int faces) {
   std::vector<int> labels;
   labels.reserve(list.size());
   for (const auto& x : list) {
-    if (!x.is_number_integer()) throw InputError("'" + path + "': labels must be integers");
-    labels.push_back(x.get<int>());
+    labels.push_back(cli::json_int(x, "'" + path + "': labels", -1, INT32_MAX));
   }
   if (int(labels.size()) != faces)
     throw InputError("'" + path + "' has " + std::to_string(labels.size()) +
@@ -214,7 +211,13 @@ double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
+// The input file, if it is one (builtin inputs are not files).
+std::string input_file(const Args& a) {
+  return a.input.rfind("builtin:", 0) == 0 ? std::string() : a.input;
+}
+
 int run_segment(const Args& a) {
+  cli::check_outputs(input_file(a), {{"-o", a.output}, {"--labels-out", a.labels_out}});
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();
@@ -249,9 +252,7 @@ int run_segment(const Args& a) {
     j["anchors"] = anchors;
     j["coarse_triangles"] = tris;
     j["adjacency"] = adjacency;
-    std::ofstream out(a.labels_out);
-    if (!out) throw InputError("cannot write '" + a.labels_out + "'");
-    out << j.dump() << '\n';
+    cli::write_text_file(a.labels_out, j.dump() + '\n');
   }
   seconds["write"] = since(t);
   seconds["total"] = since(t_total);
@@ -296,6 +297,7 @@ json params_json(const StyleParams& p, const json& borders, const json& regions)
 }
 
 int run_stylize(const Args& a) {
+  cli::check_outputs(input_file(a), {{"-o", a.output}, {"--save-params", a.params_out}});
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();
@@ -352,12 +354,14 @@ int run_stylize(const Args& a) {
   for (const auto& b : borders) {
     if (!b.contains("regions") || b["regions"].size() != 2)
       throw InputError("params: each border needs \"regions\": [i, j]");
-    stylizer.set_border(b["regions"][0].get<int>(), b["regions"][1].get<int>(),
+    stylizer.set_border(cli::json_int(b["regions"][0], "params: border regions", -1, INT32_MAX),
+                        cli::json_int(b["regions"][1], "params: border regions", -1, INT32_MAX),
                         b.value("exaggeration", std::nan("")), b.value("smoothing", std::nan("")));
   }
   const json regions = params_file.value("regions", json::array());
   for (const auto& r : regions)
-    stylizer.set_region(r.at("region").get<int>(), r.value("planarize", std::nan("")));
+    stylizer.set_region(cli::json_int(r.at("region"), "params: region ids", 0, INT32_MAX),
+                        r.value("planarize", std::nan("")));
   t = Clock::now();
   const MatrixX3f& out = stylizer.update();
   seconds["update"] = since(t);
@@ -369,9 +373,7 @@ int run_stylize(const Args& a) {
   const MatrixX3d out_d = out.cast<double>();
   save_mesh(a.output, out_d, m.F, nullptr);
   if (!a.params_out.empty()) {
-    std::ofstream f(a.params_out);
-    if (!f) throw InputError("cannot write '" + a.params_out + "'");
-    f << params_json(params, borders, regions).dump(2) << '\n';
+    cli::write_text_file(a.params_out, params_json(params, borders, regions).dump(2) + '\n');
   }
   seconds["write"] = since(t);
   seconds["total"] = since(t_total);
@@ -426,12 +428,22 @@ int main(int argc, char** argv) {
                                              : kMainHelp);
       return 0;
     }
-    return a.command == "segment" ? run_segment(a) : run_stylize(a);
+    const int code = a.command == "segment" ? run_segment(a) : run_stylize(a);
+    std::cout.flush();
+    if (std::fflush(stdout) != 0 || !std::cout) {  // e.g. --json into a full disk
+      std::cerr << "lanteri: writing to standard output failed\n";
+      return kInput;
+    }
+    return code;
   } catch (const UsageError& e) {
     std::cerr << "lanteri: " << e.what() << '\n';
     return kUsage;
   } catch (const InputError& e) {
     std::cerr << "lanteri: " << e.what() << '\n';
+    return kInput;
+  } catch (const json::exception& e) {  // every JSON the CLI reads is the user's
+    std::cerr << "lanteri: a JSON input holds a value of the wrong type or shape: " << e.what()
+              << '\n';
     return kInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "lanteri: out of memory: the mesh is too large for this machine\n";

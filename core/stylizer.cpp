@@ -36,6 +36,21 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
   return b;
 }
 
+// A measurement between two landmarks at one point has no length to keep (and its relative
+// change would be 0/0).
+void check_landmarks_apart(const std::vector<LanteriMeasure>& measures,
+                           const std::map<std::string, Landmark>& landmarks,
+                           const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
+  const double tiny = 1e-9 * bounding_box_diagonal(V);
+  for (const auto& m : measures)
+    if (!m.b.empty() &&
+        (landmark_position(V, F, landmarks.at(m.a)) - landmark_position(V, F, landmarks.at(m.b)))
+                .norm() <= tiny)
+      throw InputError("landmarks " + m.a + " and " + m.b +
+                       " sit at the same point: place each landmark where it belongs, or leave "
+                       "one out");
+}
+
 }  // namespace
 
 Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
@@ -45,6 +60,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
     : F_(F), landmarks_(landmarks) {
   auto t0 = Clock::now();
   check_arrays(V, F_);
+  check_working_range(V);
   if (int(labels.size()) != int(F_.rows()))
     throw InputError("got " + std::to_string(labels.size()) + " region labels for " +
                      std::to_string(F_.rows()) + " faces: give one label per (triangulated) face");
@@ -85,6 +101,14 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   warnings_.insert(warnings_.end(), abstraction_->warnings.begin(), abstraction_->warnings.end());
   setup_seconds["abstraction"] = since(t0);
   const int K = abstraction_->graph.region_count;
+  // The weight pyramid diffuses every region's weight tens of rings outwards: thousands of tiny
+  // patches (random labels) would take minutes and gigabytes, so they are refused up front.
+  constexpr int kMaxStylizedRegions = 2000;
+  if (K > kMaxStylizedRegions)
+    throw InputError("the labels make " + std::to_string(K) +
+                     " regions once split into connected patches; the Stylizer handles at most " +
+                     std::to_string(kMaxStylizedRegions) +
+                     " (the paper uses 24 to 32): segment again, or merge the small patches");
 
   t0 = Clock::now();
   pyramid_ = std::make_unique<SkinningPyramid>(V, F_, *topo_, abstraction_->graph.labels, K,
@@ -105,6 +129,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
 
   // Lanteri constraints from the landmarks present, through the weights at the default smoothing.
   measures_ = lanteri_measures(landmarks_);
+  check_landmarks_apart(measures_, landmarks_, V, F_);
   std::vector<LanteriConstraint> constraints;
   for (const auto& m : measures_) {
     LanteriConstraint c;

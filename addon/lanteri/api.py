@@ -48,6 +48,9 @@ def _labels(labels, F: np.ndarray) -> np.ndarray:
         )
     if not np.issubdtype(labels.dtype, np.integer):
         raise ValueError(f"labels must be integers, got dtype {labels.dtype}")
+    if labels.size and (labels.min() < -1 or labels.max() > np.iinfo(np.int32).max):
+        raise ValueError("labels must be region ids from -1 to 2147483647 (int32), got "
+                         f"{labels.min()}..{labels.max()}")
     return np.ascontiguousarray(labels, dtype=np.int32)
 
 

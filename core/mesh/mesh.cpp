@@ -149,6 +149,25 @@ void check_arrays(const MatrixX3d& V, const MatrixX3i& F) {
                          " vertices (indices start at 0): the face list is corrupt");
 }
 
+void check_working_range(const MatrixX3d& V) {
+  constexpr double kSmallest = 1e-6, kLargest = 1e6, kFarthest = 100;
+  const double size = bounding_box_diagonal(V);
+  auto number = [](double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", x);
+    return std::string(text);
+  };
+  if (!(size >= kSmallest) || !(size <= kLargest))
+    throw InputError("the mesh is " + number(size) +
+                     " units across; Lanteri stylizes meshes 1e-06 to 1e+06 units across: scale "
+                     "it first (e.g. to mm or cm)");
+  const double distance = V.cwiseAbs().maxCoeff();
+  if (distance > kFarthest * size)
+    throw InputError("the mesh is " + number(size) + " units across but sits " + number(distance) +
+                     " units from the origin, where the stylization loses precision: move it to "
+                     "the origin first (in Blender: Set Origin, then clear its location)");
+}
+
 SurfaceTopology::SurfaceTopology(const MatrixX3i& F, int nV_) : nV(nV_), nF(int(F.rows())) {
   // Sort the 3F half-edges by their undirected key; runs of equal keys are edges. Sorting
   // (key, half-edge) pairs in place keeps the comparisons in cache.

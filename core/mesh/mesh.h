@@ -48,6 +48,11 @@ void save_mesh(const std::string& path, const MatrixX3d& V, const MatrixX3i& F,
 // NaN or infinite coordinates.
 void check_arrays(const MatrixX3d& V, const MatrixX3i& F);
 
+// Throws InputError for positions the stylization cannot resolve: a mesh less than 1e-6 or more
+// than 1e6 units across, or farther from the origin than 100 times its size (the solve and the
+// float32 output lose the detail there). Scale or move the mesh first.
+void check_working_range(const MatrixX3d& V);
+
 // Edge and incidence structure of an indexed triangle mesh (CSR arrays, built in O(F log F)).
 struct SurfaceTopology {
   int nV = 0, nF = 0;

@@ -694,6 +694,10 @@ void write_file_atomically(const std::string& path, std::string_view bytes) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (fs::exists(target, ec) && !fs::is_regular_file(target, ec))
+    throw InputError("cannot write '" + path +
+                     "': it is not a regular file (a folder or a device); name a file instead");
   std::string temp = (folder / ("." + target.filename().string() + ".lanteri-XXXXXX")).string();
   const int fd = mkstemp(temp.data());
   if (fd < 0)

@@ -113,7 +113,7 @@ def test_per_border_and_region_controls_in_params(tmp_path):
         (["frobnicate"], 2, "unknown command"),
         (["segment", "builtin:head:5"], 2, "-o"),
         (["segment", "/nonexistent/x.obj", "-o", "/tmp/x.ply"], 3, "cannot open"),
-        (["segment", "builtin:head:5", "--regions", "zero", "-o", "/tmp/x.ply"], 2, "needs a number"),
+        (["segment", "builtin:head:5", "--regions", "zero", "-o", "/tmp/x.ply"], 2, "needs a whole number"),
         (["segment", "builtin:head:5", "--regions", "0", "-o", "/tmp/x.ply"], 3, "regions"),
         (["segment", "builtin:head:5", "--method", "magic", "-o", "/tmp/x.ply"], 2, "vsa"),
         (["stylize", "builtin:head:5", "--exaggeration", "5", "-o", "/tmp/x.ply"], 2, "exaggeration"),
