@@ -25,6 +25,9 @@ if(LANTERI_SANITIZE)
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(LANTERI_BUILD_FUZZERS)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer, in every library
+endif()
 
 # Blender loads Debian's /usr/bin/python3; a pyenv python3 earlier on PATH must not be picked.
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)

@@ -7,7 +7,9 @@ cd "$(dirname "$0")/.."
 
 core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-dev libcgal-dev
       pybind11-dev nlohmann-json3-dev python3-dev python3-numpy libgtest-dev libbenchmark-dev)
-extra=(python3-pytest python3-pyflakes clang-format blender xvfb)
+# clang, its OpenMP and its sanitizer/libFuzzer runtime for scripts/sanitize.sh (the runtime
+# package is named after clang's version: libclang-rt-14-dev on Debian 12, -19- on Debian 13).
+extra=(python3-pytest python3-pyflakes clang-format blender xvfb clang libomp-dev)
 wanted=("${core[@]}")
 [[ "${1:-}" == "--all" ]] && wanted+=("${extra[@]}")
 
@@ -15,12 +17,23 @@ missing=()
 for p in "${wanted[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+sudo=""
+[[ $(id -u) -ne 0 ]] && sudo="sudo"
 if ((${#missing[@]})); then
   echo "== installing: ${missing[*]}"
-  sudo=""
-  [[ $(id -u) -ne 0 ]] && sudo="sudo"
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if [[ "${1:-}" == "--all" ]]; then
+  clang_major=$(clang -dumpversion | cut -d. -f1)
+  runtime=libclang-rt-${clang_major}-dev
+  if ! dpkg-query -W -f='${Status}' "$runtime" 2>/dev/null | grep -q "install ok installed"; then
+    if apt-cache show "$runtime" >/dev/null 2>&1; then
+      echo "== installing: $runtime"
+      DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "$runtime"
+    fi  # older Debian ships the runtime inside the clang package itself
+  fi
 fi
 
 # Blender loads Debian's /usr/bin/python3: build the extension for that one, whatever python3

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The whole test suite: style checks, C++ (ctest), Python (pytest), Blender headless.
+# The whole test suite: style checks, C++ (ctest), Python (pytest), Blender headless, then the
+# sanitizer run (ASan + UBSan build, both suites again, a short fuzzing run: scripts/sanitize.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh --all
@@ -16,3 +17,6 @@ PYTHONPATH=addon /usr/bin/python3 -m pytest -q tests/python
 
 echo "== Blender tests (headless)"
 blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py -- -q
+
+echo "== reliability: ASan + UBSan suites and short fuzzing"
+scripts/sanitize.sh

@@ -131,6 +131,9 @@ class Stylizer:
     ``update()`` returns the full-resolution positions (#V by 3 float32, input vertex order) as a
     read-only view of the Stylizer's own buffer, rewritten by the next ``update()``: copy it to
     keep it.
+
+    One thread at a time: a call made while another thread is inside ``update()`` raises
+    ``RuntimeError`` (give each thread its own Stylizer, or hold a lock around it).
     """
 
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,

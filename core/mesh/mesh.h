@@ -35,7 +35,8 @@ struct TriangleMesh {
   int polygon_count = 0;            // polygons in the file (== #F for a triangle mesh)
 };
 
-// Reads OBJ, PLY, STL or OFF through OpenMesh's readers, keeping the file's vertex order.
+// Reads OBJ, PLY, STL or OFF (core/mesh/mesh_io.h: float64, every count checked before it is
+// reserved), keeping the file's vertex order. Throws InputError for anything it cannot read.
 TriangleMesh load_mesh(const std::string& path);
 
 // Writes V, F (and optionally a per-face int property `region`) as binary PLY, or as OBJ

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -10,7 +11,8 @@ import pytest
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parents[1] / "addon"))
+# LANTERI_ADDON_DIR: another build of the package (scripts/sanitize.sh points it at build-asan/).
+sys.path.insert(0, os.environ.get("LANTERI_ADDON_DIR", str(HERE.parents[1] / "addon")))
 
 import lanteri  # noqa: E402
 import meshgen  # noqa: E402

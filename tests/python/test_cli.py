@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 import lanteri
 
 ROOT = Path(__file__).resolve().parents[2]
-CLI = ROOT / "build" / "cli" / "lanteri"
+CLI = Path(os.environ.get("LANTERI_CLI", ROOT / "build" / "cli" / "lanteri"))
 pytestmark = pytest.mark.skipif(not CLI.exists(), reason="build/cli/lanteri is not built")
 
 
