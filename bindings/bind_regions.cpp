@@ -1,5 +1,6 @@
 #include "abstraction/abstraction.h"
 #include "bindings.h"
+#include "guard.h"
 #include "regions/vsa.h"
 
 namespace lanteri::bindings {
@@ -26,28 +27,49 @@ void bind_regions(py::module_& m) {
       py::arg("max_iterations") = 40);
 
   py::class_<BorderPolyline>(m, "BorderPolyline")
-      .def_readonly("region", &BorderPolyline::region)
-      .def_readonly("other", &BorderPolyline::other)
-      .def_readonly("vertices", &BorderPolyline::vertices)
-      .def_readonly("closed", &BorderPolyline::closed)
-      .def_readonly("length", &BorderPolyline::length);
+      .def_property_readonly(
+          "region",
+          [](py::handle b) { return initialised<BorderPolyline>(b, "BorderPolyline").region; })
+      .def_property_readonly(
+          "other",
+          [](py::handle b) { return initialised<BorderPolyline>(b, "BorderPolyline").other; })
+      .def_property_readonly(
+          "vertices",
+          [](py::handle b) { return initialised<BorderPolyline>(b, "BorderPolyline").vertices; })
+      .def_property_readonly(
+          "closed",
+          [](py::handle b) { return initialised<BorderPolyline>(b, "BorderPolyline").closed; })
+      .def_property_readonly("length", [](py::handle b) {
+        return initialised<BorderPolyline>(b, "BorderPolyline").length;
+      });
 
   py::class_<Abstraction, std::shared_ptr<Abstraction>>(m, "Abstraction")
       .def_property_readonly("region_count",
-                             [](const Abstraction& a) { return a.graph.region_count; })
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+                               return a.graph.region_count;
+                             })
       .def_property_readonly("labels",
-                             [](const Abstraction& a) {
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
                                return py::array_t<int>(py::ssize_t(a.graph.labels.size()),
                                                        a.graph.labels.data());
                              })
       .def_property_readonly("anchors",
-                             [](const Abstraction& a) {
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
                                return py::array_t<int>(py::ssize_t(a.anchor_vertex.size()),
                                                        a.anchor_vertex.data());
                              })
-      .def_readonly("anchor_positions", &Abstraction::anchor_position)
+      .def_property_readonly(
+          "anchor_positions",
+          [](py::handle a) { return initialised<Abstraction>(a, "Abstraction").anchor_position; })
       .def_property_readonly("anchor_fixed",
-                             [](const Abstraction& a) {
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
                                py::array_t<bool> out(py::ssize_t(a.anchor_fixed.size()));
                                for (size_t i = 0; i < a.anchor_fixed.size(); ++i)
                                  out.mutable_at(py::ssize_t(i)) = a.anchor_fixed[i];
@@ -55,7 +77,9 @@ void bind_regions(py::module_& m) {
                              })
       .def_property_readonly(
           "adjacency",
-          [](const Abstraction& a) {
+          [](py::handle self) {
+            const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
             py::array_t<int> out({py::ssize_t(a.graph.adjacency.size()), py::ssize_t(2)});
             for (size_t i = 0; i < a.graph.adjacency.size(); ++i) {
               out.mutable_at(py::ssize_t(i), 0) = a.graph.adjacency[i].i;
@@ -64,19 +88,30 @@ void bind_regions(py::module_& m) {
             return out;
           })
       .def_property_readonly("border_lengths",
-                             [](const Abstraction& a) {
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
                                py::array_t<double> out(py::ssize_t(a.graph.adjacency.size()));
                                for (size_t i = 0; i < a.graph.adjacency.size(); ++i)
                                  out.mutable_at(py::ssize_t(i)) = a.graph.adjacency[i].length;
                                return out;
                              })
-      .def_readonly("region_normals", &Abstraction::plane_normal)
-      .def_readonly("region_centroids", &Abstraction::plane_centroid)
+      .def_property_readonly(
+          "region_normals",
+          [](py::handle a) { return initialised<Abstraction>(a, "Abstraction").plane_normal; })
+      .def_property_readonly(
+          "region_centroids",
+          [](py::handle a) { return initialised<Abstraction>(a, "Abstraction").plane_centroid; })
       .def_property_readonly("region_areas",
-                             [](const Abstraction& a) { return a.graph.region_area; })
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+                               return a.graph.region_area;
+                             })
       .def_property_readonly(
           "coarse_triangles",
-          [](const Abstraction& a) {
+          [](py::handle self) {
+            const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
             py::array_t<int> out({py::ssize_t(a.triangles.size()), py::ssize_t(3)});
             for (size_t i = 0; i < a.triangles.size(); ++i)
               for (int k = 0; k < 3; ++k)
@@ -84,12 +119,16 @@ void bind_regions(py::module_& m) {
             return out;
           })
       .def_property_readonly("coarse_triangle_regions",
-                             [](const Abstraction& a) {
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
                                return py::array_t<int>(py::ssize_t(a.triangle_region.size()),
                                                        a.triangle_region.data());
                              })
       .def_property_readonly("coarse_edges",
-                             [](const Abstraction& a) {
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+
                                py::array_t<int> out({py::ssize_t(a.edges.size()), py::ssize_t(4)});
                                for (size_t i = 0; i < a.edges.size(); ++i) {
                                  out.mutable_at(py::ssize_t(i), 0) = a.edges[i].a;
@@ -99,11 +138,24 @@ void bind_regions(py::module_& m) {
                                }
                                return out;
                              })
-      .def_property_readonly("borders", [](const Abstraction& a) { return a.graph.borders; })
-      .def_property_readonly("corners", [](const Abstraction& a) { return a.graph.corners; })
+      .def_property_readonly("borders",
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+                               return a.graph.borders;
+                             })
+      .def_property_readonly("corners",
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+                               return a.graph.corners;
+                             })
       .def_property_readonly("region_anchors",
-                             [](const Abstraction& a) { return a.region_anchors; })
-      .def_readonly("warnings", &Abstraction::warnings);
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+                               return a.region_anchors;
+                             })
+      .def_property_readonly("warnings", [](py::handle a) {
+        return initialised<Abstraction>(a, "Abstraction").warnings;
+      });
 
   m.def(
       "abstract",

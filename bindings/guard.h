@@ -18,21 +18,28 @@ inline std::unordered_set<const Stylizer*>& stylizers_updating() {
   return updating;
 }
 
-// The Stylizer behind `self`, or a clear Python error. Methods take `self` as a handle because a
-// pybind11 instance made by `Stylizer.__new__` alone holds uninitialised memory, not a null.
-inline Stylizer& checked(py::handle self) {
-  if (!py::isinstance<Stylizer>(self)) throw py::type_error("expected a Stylizer");
+// The C++ object behind `self`, or a TypeError if it was made by `__new__` alone (a pybind11
+// instance then holds uninitialised memory, not a null).
+template <typename T>
+T& initialised(py::handle self, const char* what) {
+  if (!py::isinstance<T>(self)) throw py::type_error(std::string("expected a ") + what);
   auto* instance = reinterpret_cast<py::detail::instance*>(self.ptr());
-  auto held = instance->get_value_and_holder(py::detail::get_type_info(typeid(Stylizer)));
-  if (!held.holder_constructed())
-    throw py::type_error(
-        "this Stylizer was never set up: create it with Stylizer(V, F, labels, landmarks)");
-  Stylizer* s = held.value_ptr<Stylizer>();
-  if (stylizers_updating().count(s))
+  auto held = instance->get_value_and_holder(py::detail::get_type_info(typeid(T)));
+  if (!held.instance_registered())  // set by __init__, or when C++ hands the object out
+    throw py::type_error(std::string("this ") + what +
+                         " was never set up: get one from the "
+                         "functions that return it");
+  return *held.template value_ptr<T>();
+}
+
+// The Stylizer behind `self`, or a clear Python error.
+inline Stylizer& checked(py::handle self) {
+  Stylizer& s = initialised<Stylizer>(self, "Stylizer");
+  if (stylizers_updating().count(&s))
     throw std::runtime_error(
         "this Stylizer is inside update() in another thread: a Stylizer is used by one thread at "
         "a time (give each thread its own, or guard it with a lock)");
-  return *s;
+  return s;
 }
 
 // Marks a Stylizer as updating for its lifetime; construct and destroy it with the GIL held.

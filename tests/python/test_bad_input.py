@@ -209,6 +209,14 @@ def test_uninitialised_stylizer():
                 raise SystemExit("no error")
             except TypeError as e:
                 assert "never set up" in str(e), e
+        for cls in (_core.Abstraction, _core.BorderPolyline):
+            empty = cls.__new__(cls)
+            for name in (n for n in dir(cls) if not n.startswith("_")):
+                try:
+                    getattr(empty, name)
+                    raise SystemExit(f"no error from {cls.__name__}.{name}")
+                except TypeError as e:
+                    assert "never set up" in str(e), e
         print("ok")
     """)
     assert p.returncode == 0 and "ok" in p.stdout, p.stderr[-2000:]
