@@ -22,6 +22,7 @@ function(lanteri_add_test path)
 endfunction()
 
 lanteri_add_test(mesh/test_mesh)
+lanteri_add_test(mesh/test_mesh_io)
 lanteri_add_test(regions/test_region_graph)
 lanteri_add_test(regions/test_vsa)
 lanteri_add_test(abstraction/test_abstraction)
