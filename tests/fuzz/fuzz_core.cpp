@@ -36,7 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (int f = 0; f < nF; ++f)
     for (int k = 0; k < 3; ++k) F(f, k) = in.next() % nV;
   const int K = 1 + in.next() % 8;
-  std::vector<int> labels(size_t(nF));
+  std::vector<int> labels(static_cast<size_t>(nF));
   for (auto& l : labels) l = int(in.next() % (K + 1)) - 1;
   try {
     check_arrays(V, F);
