@@ -36,14 +36,14 @@ int json_int(const nlohmann::json& x, const std::string& what, int64_t lo, int64
   return int(v);
 }
 
-void check_outputs(const std::string& input,
-                   const std::vector<std::pair<std::string, std::string>>& outputs) {
+void check_outputs(const NamedPaths& inputs, const NamedPaths& outputs) {
   for (size_t i = 0; i < outputs.size(); ++i) {
     const auto& [flag, path] = outputs[i];
     if (path.empty()) continue;
-    if (!input.empty() && same_file(path, input))
-      throw UsageError(flag + " '" + path +
-                       "' is the input file: write the result to another file");
+    for (const auto& [input_flag, input] : inputs)
+      if (!input.empty() && same_file(path, input))
+        throw UsageError(flag + " '" + path + "' is the " + input_flag +
+                         " file: write the result to another file");
     for (size_t j = 0; j < i; ++j)
       if (!outputs[j].second.empty() && same_file(path, outputs[j].second))
         throw UsageError(flag + " and " + outputs[j].first + " both name '" + path +

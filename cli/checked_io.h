@@ -23,10 +23,10 @@ int64_t parse_whole_number(const std::string& flag, const std::string& text, int
 // A JSON value as an int in [lo, hi], or an InputError naming `what` (never a silent wrap).
 int json_int(const nlohmann::json& x, const std::string& what, int64_t lo, int64_t hi);
 
-// Refuses (UsageError) an output that is the input file, or two outputs that are the same file.
-// `outputs` holds (flag, path) pairs; empty paths are ignored.
-void check_outputs(const std::string& input,
-                   const std::vector<std::pair<std::string, std::string>>& outputs);
+// Refuses (UsageError) an output that is one of the input files, or two outputs that are the
+// same file. Both hold (flag, path) pairs; empty paths are ignored.
+using NamedPaths = std::vector<std::pair<std::string, std::string>>;
+void check_outputs(const NamedPaths& inputs, const NamedPaths& outputs);
 
 // Writes text atomically (temporary file, checked writes, rename); InputError on failure.
 void write_text_file(const std::string& path, const std::string& text);

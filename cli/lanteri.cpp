@@ -217,7 +217,8 @@ std::string input_file(const Args& a) {
 }
 
 int run_segment(const Args& a) {
-  cli::check_outputs(input_file(a), {{"-o", a.output}, {"--labels-out", a.labels_out}});
+  cli::check_outputs({{"input", input_file(a)}},
+                     {{"-o", a.output}, {"--labels-out", a.labels_out}});
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();
@@ -297,7 +298,11 @@ json params_json(const StyleParams& p, const json& borders, const json& regions)
 }
 
 int run_stylize(const Args& a) {
-  cli::check_outputs(input_file(a), {{"-o", a.output}, {"--save-params", a.params_out}});
+  cli::check_outputs({{"input", input_file(a)},
+                      {"--labels", a.labels_in},
+                      {"--landmarks", a.landmarks},
+                      {"--params", a.params_in}},
+                     {{"-o", a.output}, {"--save-params", a.params_out}});
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();

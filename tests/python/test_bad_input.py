@@ -298,6 +298,11 @@ def test_output_is_the_input(tmp_path):
     refused(cli("segment", src, "--regions", 1, "-o", src), 2, "input file")
     refused(cli("stylize", src, "--regions", 1, "-o", tmp_path / "." / "in.obj"), 2, "input file")
     assert src.read_text() == SQUARE_OBJ
+    look = tmp_path / "look.json"
+    look.write_text("{}")
+    refused(cli("stylize", "builtin:head:4", "--params", look, "-o", tmp_path / "o.ply",
+                "--save-params", look), 2, "--params file")
+    assert look.read_text() == "{}"
 
 
 @needs_cli
