@@ -24,6 +24,14 @@ if(LANTERI_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # One shared ASan runtime for programs and the Python extension alike: the Python tests
+    # preload it, and the CLI they start inherits that preload.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-x86_64.so
+                    OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+    get_filename_component(asan_runtime_dir "${asan_runtime}" DIRECTORY)
+    add_link_options(-shared-libasan -Wl,-rpath,${asan_runtime_dir})
+  endif()
 endif()
 if(LANTERI_BUILD_FUZZERS)
   add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer, in every library

@@ -8,8 +8,11 @@ foreach(variant ${LANTERI_FUZZ_READERS})
   string(TOUPPER ${variant} upper)
   target_compile_definitions(fuzz_${variant} PRIVATE LANTERI_FUZZ_${upper})
   target_link_libraries(fuzz_${variant} PRIVATE lanteri_core)
-  target_link_options(fuzz_${variant} PRIVATE -fsanitize=fuzzer)
 endforeach()
 add_executable(fuzz_core fuzz_core.cpp)
 target_link_libraries(fuzz_core PRIVATE lanteri_core)
-target_link_options(fuzz_core PRIVATE -fsanitize=fuzzer)
+# libFuzzer needs the static ASan runtime first: replace the build's shared-runtime link options.
+foreach(target ${LANTERI_FUZZ_READERS} core)
+  set_target_properties(fuzz_${target} PROPERTIES
+    LINK_OPTIONS "-fsanitize=address,undefined;-fsanitize=fuzzer")
+endforeach()
