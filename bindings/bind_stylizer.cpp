@@ -64,19 +64,14 @@ void bind_stylizer(py::module_& m) {
       .def("set_params",
            [](py::handle self, const py::kwargs& kw) {
              Stylizer& s = checked(self);
-             StyleParams p = s.params();
-             for (auto item : kw) {
-               const std::string key = py::str(item.first);
-               if (key == "lanteri") {
-                 p.coarse.lanteri = item.second.cast<bool>();
-                 continue;
-               }
-               const double x = item.second.cast<double>();
-               if (!std::isfinite(x)) throw InputError(key + " must be a finite number");
-               if (!set_style_param(p, key, x)) throw InputError("unknown parameter '" + key + "'");
-             }
-             s.set_params(p);
+             s.set_params(with_globals(s.params(), to_json(kw)));
            })
+      .def(
+          "apply_look",
+          [](py::handle self, const Look& look, bool skip_missing) {
+            return checked(self).apply_look(look, skip_missing);
+          },
+          py::arg("look"), py::arg("skip_missing") = false)
       .def_property_readonly("params",
                              [](py::handle self) {
                                const Stylizer& s = checked(self);

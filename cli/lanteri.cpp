@@ -12,6 +12,7 @@
 #include "checked_io.h"
 #include "mesh/builtin.h"
 #include "mesh/mesh.h"
+#include "regions/template_fit.h"
 #include "regions/vsa.h"
 #include "stylizer.h"
 
@@ -28,27 +29,36 @@ const char* kMainHelp = R"(lanteri - sculptural stylization of 3D head scans
 usage: lanteri COMMAND [options]
 
 commands:
-  segment   split a mesh into sculptor's planes (VSA) and write the regions
+  segment   split a mesh into sculptor's planes (face template or VSA) and write the regions
   stylize   exaggerate the planes of a mesh and write the stylized mesh
+  presets   list the built-in looks (`--preset NAME` of stylize); --json for JSON
   help      this text; `lanteri COMMAND --help` documents a command
 
 INPUT is a mesh file (OBJ, PLY, STL, OFF) or `builtin:head[:N]`, a procedural bust the
-program makes itself (N = icosphere subdivisions, 4..8, default 6: about 40k vertices).
+program makes itself (N = icosphere subdivisions, 3..8, default 6: about 36k vertices).
 Errors exit with 2 (usage), 3 (bad input) or 4 (internal) and one line on stderr.
 )";
 
 const char* kSegmentHelp = R"(usage: lanteri segment INPUT -o OUT.ply [options]
 
-Segments INPUT into K regions with Variational Shape Approximation (L2,1 metric) and builds the
-abstracted mesh (anchors on the region borders, each region triangulated in its plane).
+Segments INPUT into sculptor's planes and builds the abstracted mesh (anchors on the region
+borders, each region triangulated in its plane). `--method template` fits the planes-of-the-head
+face template to the scan (32 named planes, the rest of the head outside, and 15 landmarks);
+`--method vsa` cuts any mesh into K regions by geometry (Variational Shape Approximation).
 
 options:
   -o, --output OUT.ply     mesh with a per-face int property `region` (required)
-  --method vsa             segmentation method (only vsa; face templates come later)
-  --regions K              number of regions (default 24, suits a bust)
-  --seed S                 seed for the first VSA seed face (default 0)
+  --method M               template (faces) or vsa (any mesh; the default)
+  --up AXIS                template: the scan's up axis, x y z -x -y -z (default z)
+  --forward AXIS           template: where the face looks (default -y)
+  --landmarks FILE.json    template: {"nose_tip": [x, y, z], ...}; three or more align the
+                           template from them, and each one holds the fit
+  --landmarks-out FILE.json  template: the 15 landmarks found, {"nose_tip": [x, y, z], ...}
+  --regions K              vsa: number of regions (default 24, suits a bust)
+  --seed S                 vsa: seed for the first seed face (default 0)
   --labels-out FILE.json   {"labels", "regions", "anchors", "coarse_triangles", "adjacency"}
-  --json                   print one JSON summary on stdout
+                           (template: also "region_names", "landmarks", "fit")
+  --json                   print one JSON summary on stdout (template: with "landmarks", "fit")
   -h, --help               this text
 )";
 
@@ -60,25 +70,37 @@ its regions, optionally flattens them, and keeps Lanteri's caliper measurements.
 options:
   -o, --output OUT         .ply or .obj (required)
   --labels FILE.json       region labels ({"labels": [...]} as written by segment)
-  --method vsa             segment here instead (default when --labels is absent)
+  --method M               segment here instead: template (the face template; its landmarks
+                           feed the Lanteri constraints) or vsa (default when --labels is absent)
+  --up AXIS, --forward AXIS  template: the scan's axes (default z, -y)
   --regions K              VSA regions (default 24)
   --seed S                 VSA seed (default 0)
   --exaggeration X         lambda_d, dihedral exaggeration, 0 <= X < 3 (default 1.0)
   --planarize MU           mu, flattening of each region toward its plane, 0..1 (default 0)
   --smoothing S            width of the blend across borders: 0 sharp, 1 default, 2 twice as
                            wide (up to about 2.4 on 30k vertices, 1.3 on 375k)
-  --landmarks FILE.json    {"nose_tip": [x, y, z], ...} in mesh coordinates
+  --landmarks FILE.json    {"nose_tip": [x, y, z], ...} in mesh coordinates (with --method
+                           template they also guide the fit; the template finds the others)
   --no-lanteri             turn the Lanteri constraints off
+  --preset NAME            a built-in look (`lanteri presets` lists them); flags win
   --params FILE.json       a saved look: every global, per-border and per-region control
-                           (flags given on the command line win)
+                           (flags given on the command line win; not with --preset)
   --save-params FILE.json  write the look used, to re-apply to other scans
   --json                   print one JSON summary on stdout
   -h, --help               this text
 )";
 
+const char* kPresetsHelp = R"(usage: lanteri presets [--json]
+
+Lists the built-in looks with a one-line description; --json prints each whole look (every
+control), in the format of --params / --save-params.
+)";
+
 struct Args {
   std::string command, input, output, labels_in, labels_out, landmarks, params_in, params_out;
+  std::string preset;
   std::string method = "vsa";
+  std::string up = "z", forward = "-y", landmarks_out;
   int regions = 24;
   unsigned seed = 0;
   bool json = false, help = false, no_lanteri = false;
@@ -104,7 +126,7 @@ Args parse(int argc, char** argv) {
     a.help = true;
     return a;
   }
-  if (a.command != "segment" && a.command != "stylize")
+  if (a.command != "segment" && a.command != "stylize" && a.command != "presets")
     throw UsageError("unknown command '" + a.command + "'; try `lanteri --help`");
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -126,10 +148,18 @@ Args parse(int argc, char** argv) {
       a.labels_out = value();
     else if (arg == "--labels" && a.command == "stylize")
       a.labels_in = value();
-    else if (arg == "--landmarks" && a.command == "stylize")
+    else if (arg == "--landmarks")
       a.landmarks = value();
+    else if (arg == "--landmarks-out" && a.command == "segment")
+      a.landmarks_out = value();
+    else if (arg == "--up")
+      a.up = value();
+    else if (arg == "--forward")
+      a.forward = value();
     else if (arg == "--params" && a.command == "stylize")
       a.params_in = value();
+    else if (arg == "--preset" && a.command == "stylize")
+      a.preset = value();
     else if (arg == "--save-params" && a.command == "stylize")
       a.params_out = value();
     else if (arg == "--no-lanteri" && a.command == "stylize")
@@ -147,10 +177,18 @@ Args parse(int argc, char** argv) {
     else
       throw UsageError("unexpected argument '" + arg + "'");
   }
-  if (a.help) return a;
+  if (a.command == "presets" && !a.input.empty())
+    throw UsageError("presets takes no INPUT; try `lanteri presets --help`");
+  if (a.help || a.command == "presets") return a;
+  if (!a.preset.empty() && !a.params_in.empty())
+    throw UsageError("--preset and --params both give a look: use one");
   if (a.input.empty()) throw UsageError("no INPUT mesh given");
   if (a.output.empty()) throw UsageError("no output given: add -o OUT.ply");
-  if (a.method != "vsa") throw UsageError("--method must be vsa (got '" + a.method + "')");
+  if (a.method != "vsa" && a.method != "template")
+    throw UsageError("--method must be template or vsa (got '" + a.method + "')");
+  if (a.method != "template" && a.command == "segment" &&
+      !(a.landmarks.empty() && a.landmarks_out.empty()))
+    throw UsageError("--landmarks and --landmarks-out need --method template");
   return a;
 }
 
@@ -176,8 +214,10 @@ Loaded load_input(const std::string& input) {
     if (input.size() > 12) {
       if (input[12] != ':') throw UsageError("builtin input is builtin:head or builtin:head:N");
       subdivisions = int(cli::parse_whole_number("builtin:head:N", input.substr(13), 0, 99));
-      if (subdivisions < 4 || subdivisions > 8)
-        throw UsageError("builtin:head:N takes N from 4 to 8");
+      if (subdivisions < kBuiltinHeadMinSubdivisions || subdivisions > kBuiltinHeadMaxSubdivisions)
+        throw UsageError("builtin:head:N takes N from " +
+                         std::to_string(kBuiltinHeadMinSubdivisions) + " to " +
+                         std::to_string(kBuiltinHeadMaxSubdivisions));
     }
     BuiltinHead h = builtin_head(subdivisions);
     l.mesh.V = h.V;
@@ -206,6 +246,60 @@ std::vector<int> read_labels(const std::string& path, int faces) {
   return labels;
 }
 
+// {"nose_tip": [x, y, z], ...} -> points, names checked.
+std::map<std::string, Vec3> read_landmark_points(const std::string& path) {
+  const json j = read_json(path);
+  if (!j.is_object()) throw InputError("'" + path + "' must map landmark names to [x, y, z]");
+  std::map<std::string, Vec3> out;
+  const auto& known = landmark_names();
+  for (const auto& [name, value] : j.items()) {
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw InputError("unknown landmark '" + name + "' in '" + path + "'");
+    if (!value.is_array() || value.size() != 3 || !value[0].is_number() || !value[1].is_number() ||
+        !value[2].is_number())
+      throw InputError("landmark '" + name + "' must be [x, y, z]");
+    out[name] = Vec3(value[0].get<double>(), value[1].get<double>(), value[2].get<double>());
+  }
+  return out;
+}
+
+// The face template fit, with progress lines on stderr.
+TemplateFitResult run_template(const Args& a, const TriangleMesh& m, const SurfaceTopology& topo) {
+  TemplateFitOptions options;
+  options.up = parse_axis(a.up);
+  options.forward = parse_axis(a.forward);
+  if (!a.landmarks.empty()) options.landmarks = read_landmark_points(a.landmarks);
+  int last = -10;
+  auto progress = [&](double fraction, const std::string& stage) {
+    const int percent = int(100 * fraction);
+    if (percent / 10 != last / 10) std::cerr << "lanteri: " << percent << "% " << stage << '\n';
+    last = percent;
+    return true;
+  };
+  return fit_face_template(m.V, m.F, topo, options, progress);
+}
+
+json landmarks_json(const std::vector<FoundLandmark>& landmarks) {
+  json j = json::object();
+  for (const auto& l : landmarks) j[l.name] = {l.position[0], l.position[1], l.position[2]};
+  return j;
+}
+
+json fit_json(const FitQuality& q) {
+  return {{"rms", q.rms},
+          {"p95", q.p95},
+          {"head_height", q.head_height},
+          {"rms_relative", q.rms_relative},
+          {"p95_relative", q.p95_relative},
+          {"coverage", q.coverage},
+          {"bending", q.bending},
+          {"warnings", q.warnings}};
+}
+
+void write_json(const std::string& path, const json& j) {
+  cli::write_text_file(path, j.dump() + '\n');
+}
+
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -217,8 +311,9 @@ std::string input_file(const Args& a) {
 }
 
 int run_segment(const Args& a) {
-  cli::check_outputs({{"input", input_file(a)}},
-                     {{"-o", a.output}, {"--labels-out", a.labels_out}});
+  cli::check_outputs(
+      {{"input", input_file(a)}, {"--landmarks", a.landmarks}},
+      {{"-o", a.output}, {"--labels-out", a.labels_out}, {"--landmarks-out", a.landmarks_out}});
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();
@@ -230,13 +325,24 @@ int run_segment(const Args& a) {
   const MeshReport report = analyze_mesh(m.V, m.F, topo);
   seconds["topology"] = since(t);
   t = Clock::now();
-  VsaOptions options;
-  options.regions = a.regions;
-  options.seed = a.seed;
-  const VsaResult vsa = segment_vsa(m.V, m.F, topo, options);
-  seconds["vsa"] = since(t);
+  std::vector<int> labels;
+  VsaResult vsa;
+  TemplateFitResult fit;
+  const bool from_template = a.method == "template";
+  if (from_template) {
+    fit = run_template(a, m, topo);
+    labels = fit.labels;
+    seconds["template"] = since(t);
+  } else {
+    VsaOptions options;
+    options.regions = a.regions;
+    options.seed = a.seed;
+    vsa = segment_vsa(m.V, m.F, topo, options);
+    labels = vsa.labels;
+    seconds["vsa"] = since(t);
+  }
   t = Clock::now();
-  const Abstraction abs = build_abstraction(m.V, m.F, topo, vsa.labels);
+  const Abstraction abs = build_abstraction(m.V, m.F, topo, labels);
   seconds["abstraction"] = since(t);
   t = Clock::now();
   save_mesh(a.output, m.V, m.F, &abs.graph.labels);
@@ -253,11 +359,18 @@ int run_segment(const Args& a) {
     j["anchors"] = anchors;
     j["coarse_triangles"] = tris;
     j["adjacency"] = adjacency;
-    cli::write_text_file(a.labels_out, j.dump() + '\n');
+    if (from_template) {
+      j["region_names"] = fit.region_names;
+      j["landmarks"] = landmarks_json(fit.landmarks);
+      j["fit"] = fit_json(fit.fit);
+    }
+    write_json(a.labels_out, j);
   }
+  if (!a.landmarks_out.empty()) write_json(a.landmarks_out, landmarks_json(fit.landmarks));
   seconds["write"] = since(t);
   seconds["total"] = since(t_total);
   std::vector<std::string> warnings = report.warnings();
+  warnings.insert(warnings.end(), fit.fit.warnings.begin(), fit.fit.warnings.end());
   warnings.insert(warnings.end(), abs.warnings.begin(), abs.warnings.end());
   if (a.json) {
     json j;
@@ -265,7 +378,14 @@ int run_segment(const Args& a) {
     j["faces"] = m.F.rows();
     j["regions"] = abs.graph.region_count;
     j["anchors"] = abs.anchor_vertex.size();
-    j["vsa_iterations"] = vsa.iterations;
+    if (from_template) {
+      j["method"] = "template";
+      j["landmarks"] = landmarks_json(fit.landmarks);
+      j["fit"] = fit_json(fit.fit);
+    } else {
+      j["method"] = "vsa";
+      j["vsa_iterations"] = vsa.iterations;
+    }
     j["seconds"] = seconds;
     j["warnings"] = warnings;
     std::cout << j.dump() << '\n';
@@ -278,23 +398,27 @@ int run_segment(const Args& a) {
   return 0;
 }
 
-// Applies a parameters file to the stylizer (globals, then per-border and per-region values).
-void apply_params(const json& j, StyleParams& p) {
-  for (const auto& [key, value] : style_param_values(p)) {
-    (void)value;
-    if (!j.contains(key)) continue;
-    if (!j[key].is_number()) throw InputError("params: \"" + key + "\" must be a number");
-    set_style_param(p, key, j[key].get<double>());
-  }
-  if (j.contains("lanteri")) p.coarse.lanteri = j["lanteri"].get<bool>();
+// The look to stylize with: a preset or a look file, then the flags given on the command line.
+Look look_from_args(const Args& a) {
+  Look look = !a.preset.empty()      ? preset(a.preset)
+              : !a.params_in.empty() ? load_look_file(a.params_in)
+                                     : Look{};
+  for (const auto& [name, value] : a.numbers) set_style_param(look.globals, name, value);
+  if (a.no_lanteri) look.globals.coarse.lanteri = false;
+  if (!a.numbers.empty() || a.no_lanteri) look.description.clear();  // no longer that look
+  validate(look.globals);
+  return look;
 }
 
-json params_json(const StyleParams& p, const json& borders, const json& regions) {
-  json j = style_param_values(p);
-  j["lanteri"] = p.coarse.lanteri;
-  j["borders"] = borders;
-  j["regions"] = regions;
-  return j;
+int run_presets(const Args& a) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (const auto& name : preset_names())
+    if (a.json)
+      j[name] = nlohmann::ordered_json::parse(look_to_json(preset(name)));
+    else
+      std::printf("%-14s %s\n", name.c_str(), preset(name).description.c_str());
+  if (a.json) std::cout << j.dump() << '\n';
+  return 0;
 }
 
 int run_stylize(const Args& a) {
@@ -303,6 +427,7 @@ int run_stylize(const Args& a) {
                       {"--landmarks", a.landmarks},
                       {"--params", a.params_in}},
                      {{"-o", a.output}, {"--save-params", a.params_out}});
+  const Look look = look_from_args(a);  // a bad look fails before any work
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();
@@ -311,8 +436,16 @@ int run_stylize(const Args& a) {
   seconds["load"] = since(t);
   t = Clock::now();
   std::vector<int> labels;
+  std::vector<FoundLandmark> found;
+  std::vector<std::string> fit_warnings;
   if (!a.labels_in.empty()) {
     labels = read_labels(a.labels_in, int(m.F.rows()));
+  } else if (a.method == "template") {
+    SurfaceTopology topo(m.F, int(m.V.rows()));
+    TemplateFitResult fit = run_template(a, m, topo);
+    labels = fit.labels;
+    found = fit.landmarks;
+    fit_warnings = fit.fit.warnings;
   } else {
     SurfaceTopology topo(m.F, int(m.V.rows()));
     VsaOptions options;
@@ -325,7 +458,11 @@ int run_stylize(const Args& a) {
   std::map<std::string, Landmark> landmarks;
   for (const auto& [name, v] : in.builtin_landmarks)
     landmarks[name] = Landmark{name, v, -1, Vec3::Zero()};
-  if (!a.landmarks.empty()) {
+  if (!found.empty()) {
+    // The template's landmarks (the user's own where given: the fit kept them).
+    landmarks.clear();
+    for (const auto& l : found) landmarks[l.name] = Landmark{l.name, -1, l.face, l.barycentric};
+  } else if (!a.landmarks.empty()) {
     landmarks.clear();
     const json j = read_json(a.landmarks);
     if (!j.is_object())
@@ -339,34 +476,11 @@ int run_stylize(const Args& a) {
       landmarks[name] = landmark_from_point(m.V, m.F, name, Vec3(value[0], value[1], value[2]));
     }
   }
-  json params_file = a.params_in.empty() ? json::object() : read_json(a.params_in);
-  StyleParams params;
-  apply_params(params_file, params);
-  if (a.numbers.count("exaggeration")) params.coarse.exaggeration = a.numbers.at("exaggeration");
-  if (a.numbers.count("planarize")) params.planarize = a.numbers.at("planarize");
-  if (a.numbers.count("smoothing")) params.smoothing = a.numbers.at("smoothing");
-  if (a.no_lanteri) params.coarse.lanteri = false;
-  if (params.coarse.exaggeration < 0 || params.coarse.exaggeration >= 3)
-    throw UsageError("--exaggeration must be in [0, 3)");
-  if (params.planarize < 0 || params.planarize > 1)
-    throw UsageError("--planarize must be in [0, 1]");
 
   t = Clock::now();
   Stylizer stylizer(m.V, m.F, labels, landmarks);
   seconds["setup"] = since(t);
-  stylizer.set_params(params);
-  const json borders = params_file.value("borders", json::array());
-  for (const auto& b : borders) {
-    if (!b.contains("regions") || b["regions"].size() != 2)
-      throw InputError("params: each border needs \"regions\": [i, j]");
-    stylizer.set_border(cli::json_int(b["regions"][0], "params: border regions", -1, INT32_MAX),
-                        cli::json_int(b["regions"][1], "params: border regions", -1, INT32_MAX),
-                        b.value("exaggeration", std::nan("")), b.value("smoothing", std::nan("")));
-  }
-  const json regions = params_file.value("regions", json::array());
-  for (const auto& r : regions)
-    stylizer.set_region(cli::json_int(r.at("region"), "params: region ids", 0, INT32_MAX),
-                        r.value("planarize", std::nan("")));
+  stylizer.apply_look(look);
   t = Clock::now();
   const MatrixX3f& out = stylizer.update();
   seconds["update"] = since(t);
@@ -378,7 +492,7 @@ int run_stylize(const Args& a) {
   const MatrixX3d out_d = out.cast<double>();
   save_mesh(a.output, out_d, m.F, nullptr);
   if (!a.params_out.empty()) {
-    cli::write_text_file(a.params_out, params_json(params, borders, regions).dump(2) + '\n');
+    cli::write_text_file(a.params_out, look_to_json(look));
   }
   seconds["write"] = since(t);
   seconds["total"] = since(t_total);
@@ -398,9 +512,13 @@ int run_stylize(const Args& a) {
                    {"total", solve.total}};
     j["lanteri_changes"] = measures;
     j["seconds"] = seconds;
-    j["warnings"] = stylizer.warnings();
+    std::vector<std::string> warnings = fit_warnings;
+    for (const auto& w : stylizer.warnings()) warnings.push_back(w);
+    j["warnings"] = warnings;
+    if (!found.empty()) j["landmarks"] = landmarks_json(found);
     std::cout << j.dump() << '\n';
   } else {
+    for (const auto& w : fit_warnings) std::cerr << "warning: " << w << '\n';
     for (const auto& w : stylizer.warnings()) std::cerr << "warning: " << w << '\n';
     std::printf("%lld vertices, %d regions, %zu anchors\n", (long long)m.V.rows(),
                 stylizer.abstraction().graph.region_count,
@@ -430,10 +548,13 @@ int main(int argc, char** argv) {
     if (a.help) {
       std::cout << (a.command == "segment"   ? kSegmentHelp
                     : a.command == "stylize" ? kStylizeHelp
+                    : a.command == "presets" ? kPresetsHelp
                                              : kMainHelp);
       return 0;
     }
-    const int code = a.command == "segment" ? run_segment(a) : run_stylize(a);
+    const int code = a.command == "presets"   ? run_presets(a)
+                     : a.command == "segment" ? run_segment(a)
+                                              : run_stylize(a);
     std::cout.flush();
     if (std::fflush(stdout) != 0 || !std::cout) {  // e.g. --json into a full disk
       std::cerr << "lanteri: writing to standard output failed\n";

@@ -16,8 +16,9 @@ failed=0
 for target in obj ply_ascii ply_binary stl_ascii stl_binary off core; do
   work=build-asan/fuzz-corpus/$target
   mkdir -p "$work"
+  cp -n tests/fuzz/corpus/"$target"/* "$work"/  # libFuzzer adds to its corpus: not to the repo's
   log=build-asan/fuzz-findings/$target.log
-  if build-asan/tests/fuzz/fuzz_$target "$work" "tests/fuzz/corpus/$target" \
+  if build-asan/tests/fuzz/fuzz_$target "$work" \
       -max_total_time="$SECONDS_PER_TARGET" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
       -artifact_prefix=build-asan/fuzz-findings/"$target"- -print_final_stats=1 >"$log" 2>&1; then
     status=ok

@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-dev libcgal-dev
+core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-dev libcgal-dev libnanoflann-dev
       pybind11-dev nlohmann-json3-dev python3-dev python3-numpy libgtest-dev libbenchmark-dev)
 # clang, its OpenMP and its sanitizer/libFuzzer runtime for scripts/sanitize.sh (the runtime
 # package is named after clang's version: libclang-rt-14-dev on Debian 12, -19- on Debian 13).

@@ -19,27 +19,51 @@ try:
     from .api import (  # noqa: F401
         LANDMARK_NAMES,
         Abstraction,
+        Cancelled,
+        FitResult,
         InputError,
         Stylizer,
         abstract,
         builtin_head,
         check_mesh,
+        face_template,
+        fit_template,
         load_mesh,
         save_mesh,
         segment_vsa,
+    )
+    from .looks import (  # noqa: F401
+        BORDER_CONTROLS,
+        CONTROLS,
+        REGION_CONTROLS,
+        load_look,
+        preset,
+        preset_names,
+        save_look,
     )
 
     __all__ = [
         "LANDMARK_NAMES",
         "Abstraction",
+        "Cancelled",
+        "FitResult",
         "InputError",
         "Stylizer",
         "abstract",
         "builtin_head",
         "check_mesh",
+        "face_template",
+        "fit_template",
         "load_mesh",
         "save_mesh",
         "segment_vsa",
+        "BORDER_CONTROLS",
+        "CONTROLS",
+        "REGION_CONTROLS",
+        "load_look",
+        "preset",
+        "preset_names",
+        "save_look",
     ]
     CORE_ERROR = None
 except ImportError as error:  # the native core is missing or built for another Python

@@ -343,7 +343,7 @@ def test_border_ids_of_two_to_the_32(tmp_path):
     (tmp_path / "p.json").write_text(json.dumps({"borders": [{"regions": [2**32, 1],
                                                               "exaggeration": 2.0}]}))
     refused(cli("stylize", "builtin:head:4", "--params", tmp_path / "p.json", "-o",
-                tmp_path / "o.ply"), 3, "border regions")
+                tmp_path / "o.ply"), 3, "borders[0].regions[0]", "4294967296")
 
 
 @needs_cli
