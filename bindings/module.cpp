@@ -7,4 +7,5 @@ PYBIND11_MODULE(_core, m) {
   lanteri::bindings::bind_regions(m);
   lanteri::bindings::bind_stylizer(m);
   lanteri::bindings::bind_look(m);
+  lanteri::bindings::bind_measure(m);
 }

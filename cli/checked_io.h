@@ -9,12 +9,9 @@
 #include <utility>
 #include <vector>
 
-namespace lanteri::cli {
+#include "cli_common.h"  // UsageError
 
-// A command-line mistake (exit 2).
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+namespace lanteri::cli {
 
 // `text` as an integer in [lo, hi]; "2.7", "-1" for a count, "1e3x" are UsageErrors naming `flag`.
 int64_t parse_whole_number(const std::string& flag, const std::string& text, int64_t lo,

@@ -5,6 +5,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS looks/presets.jso
 
 # The C++ core, one folder per stage of the paper's pipeline:
 #   mesh -> regions -> abstraction -> stylization (coarse solve) -> transfer
+# and measure/, analysis of any mesh (eye-socket depth, Lanteri measurements, plane angles).
 find_package(nlohmann_json 3 REQUIRED)
 
 # The face template ships as a data file (scripts/make_face_template.py makes it) and is compiled
@@ -39,6 +40,7 @@ add_library(lanteri_core STATIC
   stylizer.cpp
   look.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/looks/presets.cpp
+  measure/measure.cpp
 )
 target_include_directories(lanteri_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lanteri_core

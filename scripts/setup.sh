@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what Lanteri needs from Debian 12 and builds it (Release) into build/.
 #   scripts/setup.sh          core: the library, the `lanteri` CLI, the Python extension
-#   scripts/setup.sh --all    also what the test suite needs (GoogleTest, pytest, Blender, Xvfb)
+#   scripts/setup.sh --all    also what the test suite needs (GoogleTest, pytest, Blender, Xvfb,
+#                             xdotool, and the bpy module of Blender 4.2+ in build/venv-bpy-*)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -9,7 +10,7 @@ core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-de
       pybind11-dev nlohmann-json3-dev python3-dev python3-numpy libgtest-dev libbenchmark-dev)
 # clang, its OpenMP and its sanitizer/libFuzzer runtime for scripts/sanitize.sh (the runtime
 # package is named after clang's version: libclang-rt-14-dev on Debian 12, -19- on Debian 13).
-extra=(python3-pytest python3-pyflakes clang-format blender xvfb clang libomp-dev)
+extra=(python3-pytest python3-pyflakes clang-format blender xvfb xdotool python3-venv clang libomp-dev)
 wanted=("${core[@]}")
 [[ "${1:-}" == "--all" ]] && wanted+=("${extra[@]}")
 
@@ -40,3 +41,4 @@ fi
 # comes first on PATH.
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
 cmake --build build -j"$(nproc)"
+if [[ "${1:-}" == "--all" ]]; then scripts/bpy_venvs.sh; fi

@@ -13,6 +13,8 @@ bl_info = {
     "location": "View3D > Sidebar > Lanteri",
     "description": "Sculptural stylization: exaggerate the planes of the head",
     "category": "Mesh",
+    "doc_url": "https://github.com/lanteri/lanteri#readme",
+    "tracker_url": "https://github.com/lanteri/lanteri/issues",
 }
 
 try:
@@ -29,6 +31,7 @@ try:
         face_template,
         fit_template,
         load_mesh,
+        measure,
         save_mesh,
         segment_vsa,
     )
@@ -55,6 +58,7 @@ try:
         "face_template",
         "fit_template",
         "load_mesh",
+        "measure",
         "save_mesh",
         "segment_vsa",
         "BORDER_CONTROLS",
