@@ -13,6 +13,29 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(LANTERI_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LANTERI_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(LANTERI_BUILD_PYTHON "Build the pybind11 extension for /usr/bin/python3" ON)
+# Reliability builds (scripts/sanitize.sh, scripts/fuzz.sh): AddressSanitizer + UBSan on every
+# target, and the libFuzzer targets of tests/fuzz (clang only).
+option(LANTERI_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LANTERI_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+# Where the extension lands; a sanitizer build puts its own beside itself, not in the add-on.
+set(LANTERI_PYTHON_OUTPUT_DIR "${PROJECT_SOURCE_DIR}/addon/lanteri" CACHE PATH
+    "Folder the _core extension is written to")
+if(LANTERI_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # One shared ASan runtime for programs and the Python extension alike: the Python tests
+    # preload it, and the CLI they start inherits that preload.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-x86_64.so
+                    OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+    get_filename_component(asan_runtime_dir "${asan_runtime}" DIRECTORY)
+    add_link_options(-shared-libasan -Wl,-rpath,${asan_runtime_dir})
+  endif()
+endif()
+if(LANTERI_BUILD_FUZZERS)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer, in every library
+endif()
 
 # Blender loads Debian's /usr/bin/python3; a pyenv python3 earlier on PATH must not be picked.
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
@@ -40,6 +63,10 @@ if(LANTERI_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(LANTERI_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(LANTERI_BUILD_BENCH)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <fstream>
 
+#include "checked_io.h"
+
 namespace lanteri::cli {
 
 json read_json(const std::string& path) {
@@ -23,8 +25,7 @@ std::vector<int> read_labels(const std::string& path, int faces) {
   std::vector<int> labels;
   labels.reserve(list.size());
   for (const auto& x : list) {
-    if (!x.is_number_integer()) throw InputError("'" + path + "': labels must be integers");
-    labels.push_back(x.get<int>());
+    labels.push_back(json_int(x, "'" + path + "': labels", -1, INT32_MAX));  // 2^32 never wraps
   }
   if (int(labels.size()) != faces)
     throw InputError("'" + path + "' has " + std::to_string(labels.size()) +

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "abstraction/abstraction.h"
+#include "checked_io.h"
 #include "cli_common.h"
 #include "mesh/builtin.h"
 #include "mesh/mesh.h"
@@ -146,9 +147,9 @@ Args parse(int argc, char** argv) {
     else if (arg == "--method")
       a.method = value();
     else if (arg == "--regions")
-      a.regions = int(parse_number(arg, value()));
+      a.regions = int(cli::parse_whole_number(arg, value(), 0, INT32_MAX));
     else if (arg == "--seed")
-      a.seed = unsigned(parse_number(arg, value()));
+      a.seed = unsigned(cli::parse_whole_number(arg, value(), 0, UINT32_MAX));
     else if (arg == "--labels-out" && a.command == "segment")
       a.labels_out = value();
     else if (arg == "--labels" && a.command == "stylize")
@@ -216,7 +217,7 @@ Loaded load_input(const std::string& input) {
     int subdivisions = 6;
     if (input.size() > 12) {
       if (input[12] != ':') throw UsageError("builtin input is builtin:head or builtin:head:N");
-      subdivisions = int(parse_number("builtin:head:N", input.substr(13)));
+      subdivisions = int(cli::parse_whole_number("builtin:head:N", input.substr(13), 0, 99));
       if (subdivisions < kBuiltinHeadMinSubdivisions || subdivisions > kBuiltinHeadMaxSubdivisions)
         throw UsageError("builtin:head:N takes N from " +
                          std::to_string(kBuiltinHeadMinSubdivisions) + " to " +
@@ -284,9 +285,7 @@ json fit_json(const FitQuality& q) {
 }
 
 void write_json(const std::string& path, const json& j) {
-  std::ofstream out(path);
-  if (!out) throw InputError("cannot write '" + path + "'");
-  out << j.dump() << '\n';
+  cli::write_text_file(path, j.dump() + '\n');
 }
 
 using Clock = std::chrono::steady_clock;
@@ -294,7 +293,15 @@ double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
+// The input file, if it is one (builtin inputs are not files).
+std::string input_file(const Args& a) {
+  return a.input.rfind("builtin:", 0) == 0 ? std::string() : a.input;
+}
+
 int run_segment(const Args& a) {
+  cli::check_outputs(
+      {{"input", input_file(a)}, {"--landmarks", a.landmarks}},
+      {{"-o", a.output}, {"--labels-out", a.labels_out}, {"--landmarks-out", a.landmarks_out}});
   json seconds;
   auto t_total = Clock::now();
   auto t = Clock::now();
@@ -412,6 +419,11 @@ std::string report_look_name(const Args& a) {
 }
 
 int run_stylize(const Args& a) {
+  cli::check_outputs({{"input", input_file(a)},
+                      {"--labels", a.labels_in},
+                      {"--landmarks", a.landmarks},
+                      {"--params", a.params_in}},
+                     {{"-o", a.output}, {"--save-params", a.params_out}});
   const Look look = look_from_args(a);  // a bad look fails before any work
   json seconds;
   auto t_total = Clock::now();
@@ -466,9 +478,7 @@ int run_stylize(const Args& a) {
   const MatrixX3d out_d = out.cast<double>();
   save_mesh(a.output, out_d, m.F, nullptr);
   if (!a.params_out.empty()) {
-    std::ofstream f(a.params_out);
-    if (!f) throw InputError("cannot write '" + a.params_out + "'");
-    f << look_to_json(look);
+    cli::write_text_file(a.params_out, look_to_json(look));
   }
   seconds["write"] = since(t);
   seconds["total"] = since(t_total);
@@ -547,13 +557,24 @@ int main(int argc, char** argv) {
                                              : kMainHelp);
       return 0;
     }
-    if (a.command == "presets") return run_presets(a);
-    return a.command == "segment" ? run_segment(a) : run_stylize(a);
+    const int code = a.command == "presets"   ? run_presets(a)
+                     : a.command == "segment" ? run_segment(a)
+                                              : run_stylize(a);
+    std::cout.flush();
+    if (std::fflush(stdout) != 0 || !std::cout) {  // e.g. --json into a full disk
+      std::cerr << "lanteri: writing to standard output failed\n";
+      return kInput;
+    }
+    return code;
   } catch (const UsageError& e) {
     std::cerr << "lanteri: " << e.what() << '\n';
     return kUsage;
   } catch (const InputError& e) {
     std::cerr << "lanteri: " << e.what() << '\n';
+    return kInput;
+  } catch (const json::exception& e) {  // every JSON the CLI reads is the user's
+    std::cerr << "lanteri: a JSON input holds a value of the wrong type or shape: " << e.what()
+              << '\n';
     return kInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "lanteri: out of memory: the mesh is too large for this machine\n";

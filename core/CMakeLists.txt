@@ -18,6 +18,7 @@ configure_file(regions/face_template_data.cpp.in
 
 add_library(lanteri_core STATIC
   mesh/mesh.cpp
+  mesh/mesh_io.cpp
   mesh/builtin.cpp
   mesh/landmarks.cpp
   mesh/spatial.cpp

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite: style checks, C++ (ctest), Python (pytest), Blender headless (Debian's
 # Blender and the bpy module of 4.2 LTS, 4.5 LTS and 5.0).
+# then the sanitizer run (ASan + UBSan build, both suites again, a short fuzzing run:
+# scripts/sanitize.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh --all
@@ -25,3 +27,6 @@ done
 
 echo "== Blender in a window (Xvfb, real mouse and keys with xdotool)"
 /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/gui
+
+echo "== reliability: ASan + UBSan suites and short fuzzing"
+scripts/sanitize.sh

@@ -49,6 +49,10 @@ def _labels(labels, F: np.ndarray) -> np.ndarray:
         )
     if not np.issubdtype(labels.dtype, np.integer):
         raise ValueError(f"labels must be integers, got dtype {labels.dtype}")
+    if labels.size and (labels.min() < np.iinfo(np.int32).min
+                        or labels.max() > np.iinfo(np.int32).max):
+        raise ValueError("labels must fit int32 (region ids are -1 to 64999), got "
+                         f"{labels.min()}..{labels.max()}")
     return np.ascontiguousarray(labels, dtype=np.int32)
 
 
@@ -178,6 +182,9 @@ class Stylizer:
     ``update()`` returns the full-resolution positions (#V by 3 float32, input vertex order) as a
     read-only view of the Stylizer's own buffer, rewritten by the next ``update()``: copy it to
     keep it.
+
+    One thread at a time: a call made while another thread is inside ``update()`` raises
+    ``RuntimeError`` (give each thread its own Stylizer, or hold a lock around it).
     """
 
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,

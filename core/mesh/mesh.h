@@ -35,7 +35,8 @@ struct TriangleMesh {
   int polygon_count = 0;            // polygons in the file (== #F for a triangle mesh)
 };
 
-// Reads OBJ, PLY, STL or OFF through OpenMesh's readers, keeping the file's vertex order.
+// Reads OBJ, PLY, STL or OFF (core/mesh/mesh_io.h: float64, every count checked before it is
+// reserved), keeping the file's vertex order. Throws InputError for anything it cannot read.
 TriangleMesh load_mesh(const std::string& path);
 
 // Writes V, F (and optionally a per-face int property `region`) as binary PLY, or as OBJ
@@ -47,6 +48,11 @@ void save_mesh(const std::string& path, const MatrixX3d& V, const MatrixX3i& F,
 // Throws InputError for what no later stage can work with: an empty mesh, indices out of range,
 // NaN or infinite coordinates.
 void check_arrays(const MatrixX3d& V, const MatrixX3i& F);
+
+// Throws InputError for positions the stylization cannot resolve: a mesh less than 1e-6 or more
+// than 1e6 units across, or farther from the origin than 100 times its size (the solve and the
+// float32 output lose the detail there). Scale or move the mesh first.
+void check_working_range(const MatrixX3d& V);
 
 // Edge and incidence structure of an indexed triangle mesh (CSR arrays, built in O(F log F)).
 struct SurfaceTopology {

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 import lanteri
 
 ROOT = Path(__file__).resolve().parents[2]
-CLI = ROOT / "build" / "cli" / "lanteri"
+CLI = Path(os.environ.get("LANTERI_CLI", ROOT / "build" / "cli" / "lanteri"))
 pytestmark = pytest.mark.skipif(not CLI.exists(), reason="build/cli/lanteri is not built")
 
 
@@ -115,7 +116,7 @@ def test_per_border_and_region_controls_in_params(tmp_path):
         (["frobnicate"], 2, "unknown command"),
         (["segment", "builtin:head:5"], 2, "-o"),
         (["segment", "/nonexistent/x.obj", "-o", "/tmp/x.ply"], 3, "cannot open"),
-        (["segment", "builtin:head:5", "--regions", "zero", "-o", "/tmp/x.ply"], 2, "needs a number"),
+        (["segment", "builtin:head:5", "--regions", "zero", "-o", "/tmp/x.ply"], 2, "needs a whole number"),
         (["segment", "builtin:head:5", "--regions", "0", "-o", "/tmp/x.ply"], 3, "regions"),
         (["segment", "builtin:head:5", "--method", "magic", "-o", "/tmp/x.ply"], 2, "vsa"),
         (["stylize", "builtin:head:5", "--exaggeration", "5", "-o", "/tmp/x.ply"], 3, "exaggeration"),
@@ -134,7 +135,7 @@ def test_bad_files(tmp_path):
     bad = tmp_path / "nan.obj"
     bad.write_text("v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n")
     p = run("segment", bad, "-o", tmp_path / "x.ply", check=False)
-    assert p.returncode == 3 and "NaN" in p.stderr and "could not be read" in p.stderr
+    assert p.returncode == 3 and "NaN" in p.stderr and "line 2" in p.stderr
     empty = tmp_path / "empty.obj"
     empty.write_text("# nothing\n")
     p = run("segment", empty, "-o", tmp_path / "x.ply", check=False)
