@@ -7,7 +7,8 @@ noise, tilted, Blender axes, cm). It is segmented by the face template (or VSA, 
 --vsa), stylized with the preset and the landmarks the template found, and measured with its
 exact landmarks (ear bases: ICT vertices 6840 / 7567, at the tragus): the change of the eye-socket
 depth measures A-D (Section 3.1; Table 1 has sculptures +17 ... +63 % deeper than people), the
-worst change of the nine Lanteri measurements, the planes' opening and the folded triangles.
+worst change of the nine Lanteri measurements (at the exact landmarks, and at the found ones the
+constraints hold), the largest motion and the folded triangles.
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ def run(seed, preset, vsa, overrides):
     change = m["change"]
     eye = {k: 100 * v for k, v in change["eye_socket"].items()}
     lanteri_worst = 100 * max(change["lanteri"].values())
-    return eye, lanteri_worst, change
+    constrained = 100 * max(s.measure_changes(P)) if len(s.measures) else float("nan")
+    return eye, lanteri_worst, change, constrained
 
 
 def main() -> int:
@@ -68,11 +70,12 @@ def main() -> int:
     print(f"preset {args.preset} {overrides or ''} on {'VSA 24' if args.vsa else 'the face template'}")
     means = []
     for seed in args.seeds:
-        eye, worst, change = run(seed, args.preset, args.vsa, overrides)
+        eye, worst, change, constrained = run(seed, args.preset, args.vsa, overrides)
         mean = float(np.mean(list(eye.values())))
         means.append(mean)
         print(f"seed {seed:3d}: A {eye['A']:+6.1f} %  B {eye['B']:+6.1f} %  C {eye['C']:+6.1f} %  "
-              f"D {eye['D']:+6.1f} %  (mean {mean:+5.1f} %)  Lanteri worst {worst:.2f} %  "
+              f"D {eye['D']:+6.1f} %  (mean {mean:+5.1f} %)  Lanteri worst {worst:.2f} % "
+              f"(at the found landmarks {constrained:.2f} %)  "
               f"max displacement {100 * change['displacement']['max']:.2f} %  "
               f"well-shaped flips {change['flipped']['well_shaped']}")
     print(f"mean over the heads: {np.mean(means):+.1f} % (Table 1: +17 ... +63 %)")
