@@ -33,4 +33,10 @@ else:
     args = sys.argv[1:]
 # -p no:cacheprovider: do not write .pytest_cache into the repository
 code = pytest.main([HERE, "-p", "no:cacheprovider", *args])
-sys.exit(int(code))
+if bpy.app.binary_path and os.path.basename(bpy.app.binary_path).startswith("blender"):
+    sys.exit(int(code))
+# The bpy module can crash while the interpreter tears it down (seen with 4.2 after every test
+# had passed): the result is known by now, so leave without the teardown.
+sys.stdout.flush()
+sys.stderr.flush()
+os._exit(int(code))
