@@ -31,7 +31,8 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
     add(l.vertex, 1.0);
   else
     for (int k = 0; k < 3; ++k) add(F(l.face, k), l.barycentric[k]);
-  for (const auto& [r, x] : acc) {
+  for (const auto& [region, x] : acc) {
+    const int r = region;  // a lambda may not capture a structured binding (C++17)
     b.regions.push_back(r);
     b.weights.push_back(x);
     // The anchor correction's weights at the landmark, as the transfer will apply them.

@@ -35,7 +35,7 @@ AnchorFit anchor_fit(const std::vector<Eigen::Vector3d>& rest,
   double total = 0;
   for (double w : weight) total += std::max(0.0, w);
   Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
-  double spread = 0, weights = 0;
+  double spread = 0;
   for (size_t a = 0; a < rest.size(); ++a) {
     // Weightless anchors (no border length of their own) count as one each.
     const double w = total > 0 ? std::max(0.0, weight[a]) : 1.0;
@@ -45,7 +45,6 @@ AnchorFit anchor_fit(const std::vector<Eigen::Vector3d>& rest,
     f.weight.push_back(w);
     G += w * z * z.transpose();
     spread += w * z.head<2>().squaredNorm();
-    weights += w;
   }
   // A ridge of 1 % of the anchors' spread: enough to fix M where the anchors cannot (three
   // anchors, collinear anchors), too little to keep it from following them elsewhere.
