@@ -323,17 +323,6 @@ std::vector<double> Stylizer::planarization() const {
   return mu;
 }
 
-MatrixX3d Stylizer::bend_limited(MatrixX3d residuals, int r) const {
-  // A region's anchors may bend it by at most 4 % of its size (sqrt of its area) beyond its
-  // fitted motion. Past that the coarse solution folds the region onto itself (a sliver region
-  // whose anchors crowd together, inside a nostril) and following it would flip triangles; the
-  // correction is scaled down so the region moves with its fitted transform instead.
-  const double size = std::sqrt(abstraction_->graph.region_area[size_t(r)]);
-  const double bend = residuals.rows() ? residuals.rowwise().norm().maxCoeff() : 0.0;
-  if (bend > kMaxBend * size) residuals *= kMaxBend * size / bend;
-  return residuals;
-}
-
 void Stylizer::refresh_transforms() {
   const int K = abstraction_->graph.region_count;
   const std::vector<double> mu = planarization();

@@ -81,8 +81,6 @@ class Stylizer {
   Eigen::Vector3d blended(int v) const;
   bool unfold();                      // scales down the correction of regions with folded triangles
   std::vector<double> unfold_scale_;  // per region, this update
-  static constexpr double kMaxBend = 0.04;  // see bend_limited()
-  MatrixX3d bend_limited(MatrixX3d residuals, int r) const;
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
