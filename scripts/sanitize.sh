@@ -26,10 +26,11 @@ echo "== C++ tests (ASan + UBSan)"
 
 echo "== Python tests (ASan + UBSan)"
 # Python itself is not instrumented: preload the runtime, and leave its own leaks alone.
+# --capture=sys: a sanitizer report (written to fd 2) reaches the log instead of pytest.
 LD_PRELOAD="$(clang -print-file-name=libclang_rt.asan-x86_64.so)" \
   ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
   LANTERI_ADDON_DIR="$PWD/build-asan/python" LANTERI_CLI="$PWD/build-asan/cli/lanteri" \
-  PYTHONPATH="$PWD/build-asan/python" /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/python \
+  PYTHONPATH="$PWD/build-asan/python" /usr/bin/python3 -m pytest -q -p no:cacheprovider --capture=sys tests/python \
   --ignore=tests/python/test_template_fit.py  # ~10x slower under ASan; its C++ tests run above
 
 if ((FUZZ_SECONDS > 0)); then

@@ -100,6 +100,7 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
     std::sort(verts.begin(), verts.end());
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
     const auto& anchors = abs.region_anchors[size_t(r)];
+    if (anchors.empty()) continue;  // a closed region on its own: nothing to correct
     std::map<int, int> column;
     for (size_t c = 0; c < anchors.size(); ++c) column[anchors[c]] = int(c);
     for (int v : verts) in_band[size_t(v)] = 1;
@@ -139,8 +140,7 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
         phi.row(Eigen::Index(i)) = solved.row(local[size_t(verts[i])]);
       }
     }
-    if (na > 0) rows[size_t(r)] = sparse_rows(phi, r);  // no anchors: nothing to correct
-    rows[size_t(r)].resize(na > 0 ? verts.size() : 0);
+    rows[size_t(r)] = sparse_rows(phi, r);
     for (size_t i = 0; i < rows[size_t(r)].size(); ++i) rows[size_t(r)][i].vertex = verts[i];
     for (int v : verts) local[size_t(v)] = -1, in_band[size_t(v)] = 0;
   }
