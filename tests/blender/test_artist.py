@@ -160,6 +160,108 @@ def test_undo_during_live_ends_it_without_writing(segmented):
     assert live.live_session() is None
 
 
+def undo_step_names(capfd):
+    """The names on Blender's undo stack, oldest first (Blender prints them from C: flush C's
+    stdout and read file descriptor 1)."""
+    import ctypes
+    import re
+
+    capfd.readouterr()
+    bpy.context.window_manager.print_undo_steps()
+    ctypes.CDLL(None).fflush(None)
+    return re.findall(r"name='(.*)'", capfd.readouterr().out)
+
+
+def slider_moved(obj, value):
+    """What moving the Exaggeration slider in the sidebar does: set it, push an undo step."""
+    obj.lanteri.exaggeration = value
+    bpy.ops.ed.undo_push(message="Exaggeration")
+
+
+def test_one_undo_step_per_live_session(segmented, capfd):
+    preferences = bpy.context.preferences
+    steps, dirty = preferences.edit.undo_steps, preferences.is_dirty
+    bpy.ops.ed.undo_push(message="before Live")  # (headless, this starts the undo stack)
+    driver = Driver(segmented)
+    driver.invoke_()
+    driver.wait_for_setup()
+    for value in (1.5, 2.0, 2.5):  # three slider moves: none pushes a step
+        slider_moved(segmented, value)
+        driver.send("TIMER")
+    assert undo_step_names(capfd)[-1] == "before Live"
+    assert driver.send("RET") == {"FINISHED"}
+    assert (preferences.edit.undo_steps, preferences.is_dirty) == (steps, dirty)
+    bpy.ops.ed.undo_push(message="Stylize Live")  # what Blender does after FINISHED (UNDO)
+    assert undo_step_names(capfd)[-2:] == ["before Live", "Stylize Live"]
+
+    # Esc: restored, and no step at all
+    driver = Driver(segmented)
+    driver.invoke_()
+    driver.wait_for_setup()
+    slider_moved(segmented, 1.2)
+    driver.send("TIMER")
+    assert driver.send("ESC") == {"CANCELLED"}
+    assert undo_step_names(capfd)[-2:] == ["before Live", "Stylize Live"]
+    assert (preferences.edit.undo_steps, preferences.is_dirty) == (steps, dirty)
+    assert segmented.lanteri.exaggeration == pytest.approx(2.5)
+    # after Live, a slider pushes its step again
+    slider_moved(segmented, 1.1)
+    assert undo_step_names(capfd)[-1] == "Exaggeration"
+
+
+def test_ctrl_z_during_live_restores_like_esc(segmented):
+    base = coords(segmented.data).tobytes()
+    driver = Driver(segmented)
+    driver.invoke_()
+    driver.wait_for_setup()
+    segmented.lanteri.exaggeration = 2.5
+    driver.send("TIMER")
+    shift_z = types.SimpleNamespace(type="Z", value="PRESS", ctrl=True, shift=True, oskey=False,
+                                    mouse_x=0, mouse_y=0)
+    assert driver.modal(driver.context, shift_z) == {"PASS_THROUGH"}  # redo is Blender's
+    ctrl_z = types.SimpleNamespace(type="Z", value="PRESS", ctrl=True, shift=False, oskey=False,
+                                   mouse_x=0, mouse_y=0)
+    assert driver.modal(driver.context, ctrl_z) == {"CANCELLED"}
+    assert live.live_session() is None
+    assert segmented.data.shape_keys is None
+    assert segmented.lanteri.exaggeration == pytest.approx(1.0)
+    assert coords(segmented.data).tobytes() == base
+
+
+def test_undo_steps_come_back_on_every_exit(segmented):
+    from lanteri.blender import undo
+
+    preferences = bpy.context.preferences
+    steps = preferences.edit.undo_steps
+    driver = Driver(segmented)
+    driver.invoke_()
+    driver.wait_for_setup()
+    assert preferences.edit.undo_steps == 0 and undo.held()
+    bpy.ops.object.mode_set(mode="SCULPT")  # strokes keep their own steps
+    driver.send("TIMER")
+    assert preferences.edit.undo_steps == steps
+    bpy.ops.object.mode_set(mode="OBJECT")
+    driver.send("TIMER")
+    assert preferences.edit.undo_steps == 0
+    segmented.data.vertices.add(1)  # a topology edit ends Live with a message
+    driver.send("TIMER")
+    assert live.live_session() is None and preferences.edit.undo_steps == steps
+
+    head = operators.add_head(bpy.context, 4)
+    head.lanteri.method = "VSA"
+    head.lanteri.region_count = 8
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}
+    driver = Driver(head)
+    driver.invoke_()
+    assert preferences.edit.undo_steps == 0
+    import lanteri
+
+    live.live_session().timer = None  # the stand-in window manager's timer is not Blender's
+    lanteri.unregister()  # the add-on disabled while Live
+    assert preferences.edit.undo_steps == steps and not undo.held()
+    lanteri.register()
+
+
 # ---------------------------------------------------------------------------------------------
 # Scripts: segment, then update, without the modal
 

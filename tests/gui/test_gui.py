@@ -5,9 +5,10 @@
 
 test_live_in_a_window: F3 finds Stylize Live; Esc that closes a menu leaves Live running; Esc on
 the viewport restores sliders and mesh; Enter keeps; screenshots of the panel, the overlays on a
-segmented head, and before/after. test_abuse: what a hostile artist does mid-session (undo x50
-and redo, Edit and Sculpt Mode, a topology edit, rename, swap the mesh, delete, reload, disable
-the add-on while Live, a Grid, a basis named "Lanteri"): no crash, the base mesh unchanged.
+segmented head, and before/after. test_live_is_one_undo_step: Enter then one Ctrl+Z brings
+back the state before Live; Esc leaves no undo step. test_abuse: what a hostile artist does
+mid-session (undo x50 and redo, Edit and Sculpt Mode, a topology edit, rename, swap the mesh,
+delete, reload, disable the add-on while Live, a Grid, a basis named "Lanteri"): no crash, the base mesh unchanged.
 """
 
 import os
@@ -145,6 +146,68 @@ def test_live_in_a_window(blender):
     s.screenshot(os.path.join(SHOTS, "before.png"))
     f3(s, "Before / After")
     print(f"\nscreenshots in {SHOTS}")
+
+
+def slider(s, name, value):
+    """What moving a slider of the sidebar does: set the property and push an undo step (the UI
+    calls the same ED_undo_push as ``ed.undo_push``)."""
+    s.call(f"""
+bpy.context.active_object.lanteri.{name} = {value!r}
+with override():
+    bpy.ops.ed.undo_push(message={name.title()!r})
+result = 1
+""")
+
+
+def undone(s):
+    return s.call("""
+obj = bpy.context.view_layer.objects.active
+result = dict(state(), planarize=obj.lanteri.planarize)
+""")
+
+
+def test_live_is_one_undo_step(blender):
+    s = blender
+    s.call(SETUP)
+    s.pause(0.3)
+    slider(s, "planarize", 0.3)  # a step just before Live
+    start = undone(s)
+    point = s.viewport_point()
+
+    # Enter, then one Ctrl+Z: the state before Live (no shape key, the sliders as they were)
+    f3(s, "Stylize Live")
+    wait_for(s, lambda st: st["live"])
+    for value in (1.5, 2.0, 2.5):
+        slider(s, "exaggeration", value)
+    wait_for(s, lambda st: st["ticks"] >= 1)
+    s.move(*point)
+    s.key("Return")
+    state = wait_for(s, lambda st: not st["live"])
+    assert "Lanteri" in state["keys"] and state["exaggeration"] == pytest.approx(2.5)
+    s.key("ctrl+z")
+    s.pause(0.8)
+    state = undone(s)
+    assert state["keys"] == [] and state["exaggeration"] == pytest.approx(start["exaggeration"])
+    assert state["planarize"] == pytest.approx(0.3) and state["base"] == start["base"]
+    s.key("ctrl+shift+z")  # and redo brings the stylization back
+    s.pause(0.8)
+    state = undone(s)
+    assert "Lanteri" in state["keys"] and state["exaggeration"] == pytest.approx(2.5)
+
+    # Esc leaves no step: the next Ctrl+Z takes back the first session, not the second
+    f3(s, "Stylize Live")
+    wait_for(s, lambda st: st["live"])
+    slider(s, "exaggeration", 1.2)
+    wait_for(s, lambda st: st["ticks"] >= 1)
+    s.move(*point)
+    s.key("Escape")
+    state = wait_for(s, lambda st: not st["live"])
+    assert state["exaggeration"] == pytest.approx(2.5)
+    s.key("ctrl+z")
+    s.pause(0.8)
+    state = undone(s)
+    assert state["keys"] == [] and state["exaggeration"] == pytest.approx(start["exaggeration"])
+    assert s.call("result = bpy.context.preferences.edit.undo_steps") == 32
 
 
 ABUSE_START = """

@@ -7,6 +7,7 @@
     live        the live session, the set-up cache, what the overlay draws
     looks       every control as one look dict (the CLI's --params format), validated
     jobs        slow steps in a worker thread, polled by a modal timer
+    undo        one undo step per Live session
     operators   add head, segment, stylize (live or once), borders, looks, before/after
     overlay     borders, anchors and plane colours drawn in the viewport (gpu module)
     turntable   a camera orbit and lights, rendering a before/after turntable (scene level)
@@ -16,7 +17,7 @@
 
 import bpy
 
-from . import live, menus, operators, overlay, panels, properties, turntable
+from . import live, menus, operators, overlay, panels, properties, turntable, undo
 
 CLASSES = (properties.CLASSES + turntable.PROPERTY_CLASSES + operators.CLASSES
            + turntable.CLASSES + menus.CLASSES + panels.CLASSES + turntable.PANEL_CLASSES)
@@ -33,6 +34,7 @@ def _end_live_session():
         finally:
             live.set_live_session(None)
             session.remove_timer()
+    undo.release()
     live.forget()
     overlay.forget()
 

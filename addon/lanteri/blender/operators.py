@@ -16,12 +16,12 @@ import bpy
 from bpy.props import EnumProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import compat, core, jobs, live, looks, meshio, regions
+from . import compat, core, jobs, live, looks, meshio, regions, undo
 from .meshio import LanteriError
 
 TICK_SECONDS = 1.0 / 60.0
-LIVE_HINT = ("Lanteri Live:  Enter / Left-click keep  ·  Esc / Right-click restore  ·  "
-             "move the sliders in the sidebar")
+LIVE_HINT = ("Lanteri Live:  Enter / Left-click keep  ·  Esc / Right-click / Ctrl+Z restore"
+             "  ·  move the sliders in the sidebar")
 
 
 def _fail(operator, obj, error):
@@ -315,6 +315,7 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
             return _fail(self, obj, error)
         self._session = session
         live.set_live_session(session)
+        undo.hold()  # one undo step per session: the sliders push none while Live runs
         self._area = context.area if context.area and context.area.type == "VIEW_3D" else None
         wm = context.window_manager
         self._timer = session.timer = wm.event_timer_add(TICK_SECONDS, window=context.window)
@@ -381,7 +382,7 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
         try:
             pressed = event.value == "PRESS"  # a release may end a menu's Esc: never ours
             if session.request == "cancel" or (pressed and (
-                    event.type == "ESC"
+                    event.type == "ESC" or _is_undo(event)
                     or (event.type == "RIGHTMOUSE" and self._in_viewport(event)))):
                 return self._end(context, keep=False)
             if self._job is not None:  # setting up in the worker thread
@@ -398,6 +399,11 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
                 return self._end(context, keep=True)
             if event.type == "TIMER":
                 self._tick(context)
+                # sculpting or editing during Live: strokes and edits keep their own undo steps
+                if session.object.mode == "OBJECT":
+                    undo.hold()
+                else:
+                    undo.release()
         except Exception as error:
             self._end(context, keep=False)
             try:
@@ -426,6 +432,7 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
                     session.cancel()
                     keep = False
         finally:
+            undo.release()  # before returning: FINISHED then pushes the session's one step
             self._remove_timer(context)
             if session is not None:
                 session.timer = None
@@ -450,6 +457,13 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
 
     def cancel(self, context):  # Blender ends the operator (file loaded, window closed)
         self._end(context, keep=False)
+
+
+def _is_undo(event):
+    """Ctrl+Z (Cmd+Z) pressed during Live: it undoes the session, as Esc does. Blender's own undo
+    would go one step further back, since Live pushes no step until it ends."""
+    return (event.type == "Z" and event.value == "PRESS" and not getattr(event, "shift", False)
+            and (getattr(event, "ctrl", False) or getattr(event, "oskey", False)))
 
 
 class LANTERI_OT_live_end(bpy.types.Operator):

@@ -1,0 +1,55 @@
+"""One undo step per Live session.
+
+While Live runs, Blender would push an undo step for every slider the artist moves (each UI change
+of an object's property is a step of its own), so one Ctrl+Z after Live would take back only the
+last slider. Blender offers no way to group steps or to mark a property as not undoable, so while
+Live runs in Object Mode the preference *Undo Steps* is held at 0, which makes Blender skip every
+push, and it is put back before Live ends on every exit path. Then:
+
+- Enter pushes exactly one step, "Stylize Live" (the operator's UNDO option), and the step before
+  it is the state before Live: one Ctrl+Z brings back the shape keys and the sliders as they were;
+- Esc pushes none (the operator is cancelled) and restores everything itself.
+
+Outside Object Mode (sculpting or editing during Live) the preference is back to the artist's
+value, so strokes and edits keep their own undo steps. The preferences' "changed" flag is put back
+as it was, so holding the value never makes Blender auto-save the preferences.
+"""
+
+import bpy
+
+_held = None  # the artist's undo_steps while held, else None
+
+
+def _preferences():
+    try:
+        return bpy.context.preferences
+    except AttributeError:  # restricted context (registering)
+        return None
+
+
+def hold():
+    """Stops Blender from pushing undo steps (Live in Object Mode)."""
+    global _held
+    preferences = _preferences()
+    if _held is not None or preferences is None:
+        return
+    dirty = preferences.is_dirty
+    _held = preferences.edit.undo_steps
+    preferences.edit.undo_steps = 0
+    preferences.is_dirty = dirty
+
+
+def release():
+    """Gives Blender back the artist's number of undo steps (safe to call any time)."""
+    global _held
+    preferences = _preferences()
+    if _held is None or preferences is None:
+        return
+    steps, _held = _held, None
+    dirty = preferences.is_dirty
+    preferences.edit.undo_steps = steps
+    preferences.is_dirty = dirty
+
+
+def held():
+    return _held is not None
