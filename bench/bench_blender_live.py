@@ -133,4 +133,5 @@ def main():
         lanteri.unregister()
 
 
-main()
+if __name__ == "__main__":
+    main()

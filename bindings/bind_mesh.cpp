@@ -23,10 +23,17 @@ void bind_mesh(py::module_& m) {
 
   m.def(
       "check_mesh",
-      [](VRef V, FRef F) {
+      [](VRef V_in, FRef F_in) {
+        // Copies, taken with the GIL held; the analysis runs without it (1 s at 375k vertices:
+        // Blender's UI thread keeps drawing while a worker thread checks a mesh).
+        const MatrixX3d V = V_in;
+        const MatrixX3i F = F_in;
         check_arrays(V, F);
-        SurfaceTopology topo(F, int(V.rows()));
-        const MeshReport r = analyze_mesh(V, F, topo);
+        const MeshReport r = [&] {
+          py::gil_scoped_release release;
+          SurfaceTopology topo(F, int(V.rows()));
+          return analyze_mesh(V, F, topo);
+        }();
         py::dict d;
         d["vertices"] = r.vertices;
         d["faces"] = r.faces;

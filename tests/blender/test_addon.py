@@ -144,6 +144,37 @@ def test_majority_per_polygon():
     np.testing.assert_array_equal(labels, [3, 2, -1])
 
 
+def test_a_triangle_mesh_reads_as_its_loop_triangles(head):
+    """The fast path for scans (corners read at once) gives what the loop triangles give."""
+    mesh = head.data
+    assert len(mesh.loops) == 3 * len(mesh.polygons)
+    F, tri_polygon = meshio.triangles(mesh)
+    mesh.calc_loop_triangles()
+    expected = np.empty(3 * len(mesh.loop_triangles), dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", expected)
+    np.testing.assert_array_equal(F, expected.reshape(-1, 3))
+    np.testing.assert_array_equal(tri_polygon, np.arange(len(mesh.polygons)))
+    labels = np.arange(len(F), dtype=np.int32) % 5
+    np.testing.assert_array_equal(
+        meshio.majority_per_polygon(labels, tri_polygon, len(mesh.polygons)), labels)
+
+
+def test_landmarks_follow_the_vertex_groups(head):
+    """read_landmarks keeps its last answer only while the groups still say the same."""
+    found = meshio.read_landmarks(head)
+    assert "nose_tip" in found
+    group = head.vertex_groups[meshio.LANDMARK_GROUP_PREFIX + "nose_tip"]
+    moved = (found["nose_tip"] + 1) % len(head.data.vertices)
+    group.remove([found["nose_tip"]])  # the artist moves the landmark to the next vertex
+    group.add([moved], 1.0, "REPLACE")
+    assert meshio.read_landmarks(head)["nose_tip"] == moved
+    head.vertex_groups.remove(head.vertex_groups[meshio.LANDMARK_GROUP_PREFIX + "chin_tip"])
+    again = meshio.read_landmarks(head)
+    assert "chin_tip" not in again and again["nose_tip"] == moved
+    group.add([moved], 0.0, "REPLACE")  # weight 0: not a landmark any more
+    assert "nose_tip" not in meshio.read_landmarks(head)
+
+
 def test_segment_never_touches_the_base_mesh(head):
     head.lanteri.method = "VSA"
     before = coords(head.data).tobytes()

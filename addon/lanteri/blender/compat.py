@@ -62,6 +62,18 @@ def vertex_normals(mesh):
     return normals.reshape(-1, 3)
 
 
+def corner_vertices(mesh):
+    """#loops int32 vertex of each corner: 4.x keeps them as the attribute ".corner_vert" (read at
+    once); 3.x through ``mesh.loops``."""
+    corners = np.empty(len(mesh.loops), dtype=np.int32)
+    attribute = mesh.attributes.get(".corner_vert")
+    if attribute is not None and attribute.domain == "CORNER" and attribute.data_type == "INT":
+        attribute.data.foreach_get("value", corners)
+    else:
+        mesh.loops.foreach_get("vertex_index", corners)
+    return corners
+
+
 def poll_message(cls, message):
     """``Operator.poll_message_set`` (3.0+) where it exists: the tooltip says why it is greyed."""
     setter = getattr(cls, "poll_message_set", None)

@@ -44,6 +44,9 @@ class SetupRequest:
     def build(self, job=None):
         stylizer = core.api.Stylizer(self.data.V, self.data.F, self.tri_labels,
                                      self.landmarks or None)
+        # The first update solves the rest state from scratch (a quarter second at 375k): here,
+        # so the main thread's first update, with the artist's look, starts warm.
+        stylizer.update()
         return CacheEntry(self.key, stylizer, self.data)
 
 

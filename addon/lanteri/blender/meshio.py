@@ -37,17 +37,27 @@ class MeshData:
         vertex_count = len(mesh.vertices)
         self.coords32 = base_coords(mesh)
         self.V = self.coords32.reshape(-1, 3).astype(np.float64)
-        if hasattr(mesh, "calc_loop_triangles"):  # cached automatically in 4.x
-            mesh.calc_loop_triangles()
-        tri_count = len(mesh.loop_triangles)
-        F = np.empty(tri_count * 3, dtype=np.int32)
-        mesh.loop_triangles.foreach_get("vertices", F)
-        self.F = F.reshape(-1, 3)
-        self.tri_polygon = np.empty(tri_count, dtype=np.int32)
-        mesh.loop_triangles.foreach_get("polygon_index", self.tri_polygon)
+        self.F, self.tri_polygon = triangles(mesh)
         self.polygon_count = len(mesh.polygons)
         self.topology = (vertex_count, self.polygon_count, crc(self.F))
         self.shape = crc(self.coords32)
+
+
+def triangles(mesh):
+    """#T by 3 vertex indices of the loop triangles and the polygon of each. A mesh of triangles
+    only (a scan) is its own triangulation, in the same order: its corners are read at once
+    (a tenth of the time of the loop triangles at 375k vertices, a hundredth on 4.x)."""
+    if len(mesh.loops) == 3 * len(mesh.polygons):  # every polygon has at least three corners
+        F = compat.corner_vertices(mesh).reshape(-1, 3)
+        return F, np.arange(len(F), dtype=np.int32)
+    if hasattr(mesh, "calc_loop_triangles"):  # cached automatically in 4.x
+        mesh.calc_loop_triangles()
+    tri_count = len(mesh.loop_triangles)
+    F = np.empty(tri_count * 3, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("vertices", F)
+    tri_polygon = np.empty(tri_count, dtype=np.int32)
+    mesh.loop_triangles.foreach_get("polygon_index", tri_polygon)
+    return F.reshape(-1, 3), tri_polygon
 
 
 def base_coords(mesh):
@@ -78,26 +88,49 @@ def read_mesh(obj):
     return data
 
 
+_landmark_cache = {}  # obj.as_pointer() -> the landmarks last read, checked before each use
+
+
 def read_landmarks(obj):
-    """Landmarks {name: vertex} from vertex groups named "Lanteri: <landmark>" (one vertex each)."""
+    """Landmarks {name: vertex} from vertex groups named "Lanteri: <landmark>" (one vertex each:
+    the first in vertex order). Blender has no fast way to list a group's vertices, so the last
+    answer is kept and only checked (same groups, each vertex still in its group) unless it fails;
+    a full read walks every vertex (0.1 s at 375k)."""
     wanted = {}
     for group in obj.vertex_groups:
         if group.name.startswith(LANDMARK_GROUP_PREFIX):
             name = group.name[len(LANDMARK_GROUP_PREFIX):]
             if name in core.api.LANDMARK_NAMES:
                 wanted[group.index] = name
-    landmarks = {}
     if not wanted:
-        return landmarks
+        return {}
+    cached = _landmark_cache.get(obj.as_pointer())
+    if cached is not None and _still_landmarks(obj, wanted, cached):
+        return dict(cached)
+    landmarks = {}
     for vertex in obj.data.vertices:
         for membership in vertex.groups:
             name = wanted.get(membership.group)
             if name is not None and membership.weight > 0 and name not in landmarks:
                 landmarks[name] = vertex.index
+    _landmark_cache[obj.as_pointer()] = dict(landmarks)
     return landmarks
 
 
+def _still_landmarks(obj, wanted, cached):
+    if set(cached) != set(wanted.values()) or max(cached.values()) >= len(obj.data.vertices):
+        return False
+    for index, name in wanted.items():
+        try:
+            if obj.vertex_groups[index].weight(cached[name]) <= 0:
+                return False
+        except RuntimeError:  # the vertex is no longer in the group
+            return False
+    return True
+
+
 def write_landmarks(obj, landmarks):
+    _landmark_cache.pop(obj.as_pointer(), None)
     for name, vertex in landmarks.items():
         group_name = LANDMARK_GROUP_PREFIX + name
         group = obj.vertex_groups.get(group_name) or obj.vertex_groups.new(name=group_name)
@@ -111,6 +144,8 @@ def polygon_labels(obj):
 
 def majority_per_polygon(tri_labels, tri_polygon, polygon_count):
     """A polygon's region is the one most of its triangles belong to (ties: the lower region)."""
+    if len(tri_polygon) == polygon_count and np.array_equal(tri_polygon, np.arange(polygon_count)):
+        return np.asarray(tri_labels, dtype=np.int32)  # all triangles: each is its own polygon
     region_count = int(tri_labels.max()) + 2 if len(tri_labels) else 1
     counts = np.zeros((polygon_count, region_count), dtype=np.int32)
     np.add.at(counts, (tri_polygon, tri_labels + 1), 1)  # +1: column 0 holds -1 (outside)
