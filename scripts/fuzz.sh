@@ -5,15 +5,19 @@
 # build-asan/fuzz-findings/ and fails the run. Prints executions and findings per target.
 #   scripts/fuzz.sh            ten minutes per target
 #   scripts/fuzz.sh 30         thirty seconds per target
+#   scripts/fuzz.sh 600 obj core   only these targets (e.g. two halves on two cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET=${1:-600}
+ALL_TARGETS=(obj ply_ascii ply_binary stl_ascii stl_binary off core)
+TARGETS=("${@:2}")
+((${#TARGETS[@]})) || TARGETS=("${ALL_TARGETS[@]}")
 [[ -x build-asan/tests/fuzz/fuzz_core ]] || { echo "build-asan/ has no fuzzers: run scripts/sanitize.sh first" >&2; exit 2; }
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 mkdir -p build-asan/fuzz-findings
 failed=0
-for target in obj ply_ascii ply_binary stl_ascii stl_binary off core; do
+for target in "${TARGETS[@]}"; do
   work=build-asan/fuzz-corpus/$target
   mkdir -p "$work"
   cp -n tests/fuzz/corpus/"$target"/* "$work"/  # libFuzzer adds to its corpus: not to the repo's
