@@ -124,6 +124,7 @@ void bind_stylizer(py::module_& m) {
                                d["weights"] = t.weights;
                                d["blend"] = t.blend;
                                d["total"] = t.total;
+                               d["unfold_passes"] = t.unfold_passes;
                                d["solved"] = s.last_update_solved();
                                d["smoothing_regions"] = s.last_smoothing_domains();
                                return d;

@@ -453,6 +453,7 @@ const MatrixX3f& Stylizer::update() {
     // Where the correction folds triangles, scale it down region by region; the Lanteri
     // constraints see the scaled correction, so re-solve (warm) when they are on.
     for (int pass = 0; pass < 6 && unfold(); ++pass) {
+      ++timings_.unfold_passes;
       if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) {
         solver_->set_correction_scale(unfold_scale_);
         const int iterations = last_solved_ ? last_solve_.iterations : 0;

@@ -22,6 +22,7 @@ using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
+  int unfold_passes = 0;  // blends redone with a region's correction scaled down (Stylizer::unfold)
 };
 
 class Stylizer {

@@ -402,6 +402,10 @@ SolveReport CoarseSolver::run(bool rest) {
     options.linear_solver_type = ceres::CGNR;
     options.preconditioner_type = ceres::JACOBI;
     options.eta = 1e-4;
+    // An inexact step is enough for LM from a warm start: 30 CG iterations instead of Ceres' 500
+    // take a third off a 30k head's update (27 -> 18 ms CPU) with the same LM iterations, and the
+    // output moves by 4.5e-5 of the bounding-box diagonal (the CGNR tolerance above).
+    options.max_linear_solver_iterations = 30;
   }
   options.max_num_iterations = 200;
   // Converge on the cost alone: the gradient and step tolerances are absolute in the mesh's units,
