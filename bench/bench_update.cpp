@@ -1,8 +1,10 @@
 // Micro-benchmarks of the interactive loop on the built-in bust (no ../shared needed):
 //   build/bench/bench_update --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//   LANTERI_BENCH_SUBDIVISIONS=7 build/bench/bench_update   the bust at 149k vertices (6: 36k)
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "mesh/builtin.h"
 #include "regions/vsa.h"
@@ -12,8 +14,13 @@ namespace {
 
 using namespace lanteri;
 
+int subdivisions() {
+  const char* text = std::getenv("LANTERI_BENCH_SUBDIVISIONS");
+  return text ? std::atoi(text) : 6;
+}
+
 struct Fixture {
-  BuiltinHead head = builtin_head(6);
+  BuiltinHead head = builtin_head(subdivisions());
   std::vector<int> labels;
   std::map<std::string, Landmark> landmarks;
   Fixture() {
