@@ -262,6 +262,32 @@ def test_undo_steps_come_back_on_every_exit(segmented):
     lanteri.register()
 
 
+def test_undo_steps_recovered_after_a_crash_during_live(segmented):
+    """Blender quit or crashed while Live held Undo Steps at 0: the next register gives them back."""
+    import os
+
+    from lanteri.blender import undo
+
+    import lanteri
+
+    preferences = bpy.context.preferences
+    steps = preferences.edit.undo_steps
+    driver = Driver(segmented)
+    driver.invoke_()
+    driver.wait_for_setup()
+    note = undo._note_path()
+    assert preferences.edit.undo_steps == 0 and os.path.exists(note)
+    undo._held = None  # the crash: the session never gave the value back
+    live.set_live_session(None)
+    lanteri.unregister()
+    assert preferences.edit.undo_steps == 0 and os.path.exists(note)
+    lanteri.register()  # Blender starts again
+    assert preferences.edit.undo_steps == steps and not os.path.exists(note)
+    lanteri.unregister()  # a normal session leaves no note behind
+    lanteri.register()
+    assert preferences.edit.undo_steps == steps and not os.path.exists(note)
+
+
 # ---------------------------------------------------------------------------------------------
 # Scripts: segment, then update, without the modal
 

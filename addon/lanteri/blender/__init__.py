@@ -59,6 +59,7 @@ _HANDLERS = (("load_pre", _on_load_pre), ("undo_pre", _on_undo_pre), ("redo_pre"
 
 
 def register():
+    undo.recover()
     for cls in CLASSES:
         bpy.utils.register_class(cls)
     properties.register()
