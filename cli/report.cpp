@@ -10,11 +10,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "measure/measure.h"
+#include "mesh/mesh_io.h"
 
 namespace fs = std::filesystem;
 
@@ -144,7 +144,7 @@ Renders render_pictures(const ReportInput& in, const Views& views) {
   fs::create_directories(meshes);
   save_mesh((meshes / "before.obj").string(), *in.before, *in.F);
   save_mesh((meshes / "after.obj").string(), *in.after, *in.F);
-  std::ofstream((meshes / "labels.json").string()) << json({{"labels", *in.labels}}).dump();
+  write_file_atomically((meshes / "labels.json").string(), json({{"labels", *in.labels}}).dump());
   const std::pair<const char*, Vec3> view_list[] = {
       {"front", views.front}, {"three_quarter", views.three_quarter}, {"side", views.side}};
   std::string cmd = shell_quote(blender) + " -b --factory-startup --python " + shell_quote(script) +
@@ -435,10 +435,9 @@ json images_json(const Renders& renders) {
   return {{"side_by_side", "side_by_side.png"}, {"views", views}};
 }
 
+// Checked and atomic (a temporary file renamed): a full disk or a crash never leaves half a page.
 void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path);
-  if (!out) throw InputError("cannot write '" + path.string() + "'");
-  out << text;
+  write_file_atomically(path.string(), text);
 }
 
 }  // namespace

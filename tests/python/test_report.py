@@ -102,6 +102,19 @@ def test_report_without_blender_says_so(tmp_path):
     assert (out / "stylized.ply").stat().st_size > 1000  # no -o: the mesh goes in the folder
 
 
+def test_report_files_are_written_whole_or_not_at_all(tmp_path):
+    out = tmp_path / "report"
+    (out / "report.html").mkdir(parents=True)  # in the way: the page cannot be written
+    p = stylize_report(out, env={"LANTERI_BLENDER": str(tmp_path / "no-blender")})
+    assert p.returncode == 3, p.stderr
+    assert "cannot write" in p.stderr and "report.html" in p.stderr
+    (out / "report.html").rmdir()
+    p = stylize_report(out, env={"LANTERI_BLENDER": str(tmp_path / "no-blender")})
+    assert p.returncode == 0, p.stderr
+    names = sorted(f.name for f in out.iterdir())
+    assert names == ["report.html", "report.json", "stylized.ply"], names  # no temporary left
+
+
 def test_report_when_blender_fails_points_to_its_log(tmp_path):
     out = tmp_path / "report"
     p = stylize_report(out, env={"LANTERI_BLENDER": "/bin/false"})
