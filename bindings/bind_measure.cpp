@@ -13,9 +13,10 @@ void bind_measure(py::module_& m) {
          std::optional<MatrixX3d> reference, std::optional<std::vector<int>> labels) {
         std::string text;
         {
-          py::gil_scoped_release release;
+          // Copies, taken with the GIL held: another thread may change the arrays meanwhile.
           const MatrixX3d Vd = V;
           const MatrixX3i Fi = F;
+          py::gil_scoped_release release;
           text = measurements_json(measure(Vd, Fi, landmarks, reference ? &*reference : nullptr,
                                            labels ? &*labels : nullptr));
         }
