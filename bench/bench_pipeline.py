@@ -116,10 +116,10 @@ def bench_mesh(name, V, F, landmarks, quick: bool) -> dict:
         return np.median(np.array(out), axis=0)
 
     r["planarize_update_s"] = float(timed(lambda i: s.set_params(planarize=0.1 + 0.02 * i))[0])
-    t, w, b = timed(lambda i: s.set_params(smoothing=1.0 + 0.1 * i))
+    t, w, b = timed(lambda i: s.set_params(smoothing=1.0 + 0.05 * i))
     r["smoothing_update_s"], r["smoothing_weights_s"] = float(t), float(w)
     i, j = s.abstraction.adjacency[0]
-    t, w, b = timed(lambda k: s.set_border(int(i), int(j), smoothing=2.0 + 0.1 * k))
+    t, w, b = timed(lambda k: s.set_border(int(i), int(j), smoothing=1.5 + 0.05 * k))
     r["border_smoothing_update_s"], r["border_smoothing_weights_s"] = float(t), float(w)
     return r
 
