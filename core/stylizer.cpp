@@ -389,7 +389,10 @@ bool Stylizer::unfold() {
       const size_t at = size_t(faces_(f, k)) * BlendWeights::kSlots;
       for (int sl = 0; sl < BlendWeights::kSlots; ++sl) {
         const int r = blend_weights_.region[at + size_t(sl)];
-        if (blend_weights_.weight[at + size_t(sl)] > 0 && r < int(hit.size())) hit[size_t(r)] = 1;
+        if (blend_weights_.weight[at + size_t(sl)] > 0 && r < int(hit.size())) {
+#pragma omp atomic write
+          hit[size_t(r)] = 1;
+        }
       }
     }
   }
