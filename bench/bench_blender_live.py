@@ -30,17 +30,22 @@ ARGS = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
 QUICK = "--quick" in ARGS
 
 
-def meshes():
+ICT_VERTICES = {"30k": 30000, "375k": 375000}
+BUILTIN = {"30k": ("builtin-37k", 6), "375k": ("builtin-149k", 7)}  # name, subdivisions
+
+
+def meshes(sizes):
+    """{name: build()} for each size: ICT head scans, or the built-in bust without ../shared."""
     try:
         import meshgen
 
         meshgen.shared_path("data", "ict", "identity_modes.npy")
-        return {"head-30k": lambda: meshgen.head_scan(30000, seed=0),
-                "head-375k": lambda: meshgen.head_scan(375000, seed=0)}
+        return {f"head-{size}": lambda n=ICT_VERTICES[size]: meshgen.head_scan(n, seed=0)
+                for size in sizes}
     except Exception as error:  # SharedDataMissing, or no ../shared
         print(f"(no ICT heads: {error}; the built-in bust stands in)")
-        return {"builtin-37k": lambda: lanteri.builtin_head(6),
-                "builtin-149k": lambda: lanteri.builtin_head(7)}
+        return {BUILTIN[size][0]: lambda k=BUILTIN[size][1]: lanteri.builtin_head(k)
+                for size in sizes}
 
 
 def percentile(values, q):
@@ -123,15 +128,16 @@ def bench(name, build):
     bpy.data.objects.remove(obj)
 
 
-def main():
+def run(bench_one, sizes=("30k", "375k")):
+    """bench_one(name, build) for each mesh, in an empty scene with Lanteri registered."""
     bpy.ops.wm.read_homefile(use_empty=True)
     lanteri.register()
     try:
-        for name, build in meshes().items():
-            bench(name, build)
+        for name, build in meshes(sizes).items():
+            bench_one(name, build)
     finally:
         lanteri.unregister()
 
 
 if __name__ == "__main__":
-    main()
+    run(bench)

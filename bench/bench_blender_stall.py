@@ -25,8 +25,7 @@ sys.path.insert(0, os.path.join(ROOT, "addon"))
 sys.path.insert(0, os.path.join(ROOT, "tests", "python"))
 sys.path.insert(0, HERE)
 
-import lanteri  # noqa: E402
-from bench_blender_live import make_object  # noqa: E402
+from bench_blender_live import make_object, run  # noqa: E402
 
 ARGS = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
 QUICK = "--quick" in ARGS
@@ -149,25 +148,5 @@ def bench(name, build):
     bpy.data.objects.remove(obj)
 
 
-def meshes():
-    try:
-        import meshgen
-
-        meshgen.shared_path("data", "ict", "identity_modes.npy")
-        return {"head-375k": lambda: meshgen.head_scan(375000, seed=0)}
-    except Exception as error:  # SharedDataMissing, or no ../shared
-        print(f"(no ICT heads: {error}; the built-in bust stands in)")
-        return {"builtin-149k": lambda: lanteri.builtin_head(7)}
-
-
-def main():
-    bpy.ops.wm.read_homefile(use_empty=True)
-    lanteri.register()
-    try:
-        for name, build in meshes().items():
-            bench(name, build)
-    finally:
-        lanteri.unregister()
-
-
-main()
+if __name__ == "__main__":
+    run(bench, sizes=("375k",))
