@@ -53,13 +53,7 @@ void bind_template_fit(py::module_& m) {
         o.forward = parse_axis(forward);
         o.landmarks = landmarks;
         o.iterations = iterations;
-        Progress report;
-        if (!progress.is_none())
-          report = [progress](double fraction, const std::string& stage) {
-            py::gil_scoped_acquire acquire;
-            py::object keep = progress(fraction, stage);
-            return keep.is_none() || keep.cast<bool>();
-          };
+        const Progress report = python_progress(progress);
         py::gil_scoped_release release;
         SurfaceTopology topo(F, int(V.rows()));
         return fit_face_template(V, F, topo, o, report);
@@ -80,23 +74,27 @@ void bind_regions(py::module_& m) {
   bind_template_fit(m);
   m.def(
       "segment_vsa",
-      [](VRef V_in, FRef F_in, int regions, unsigned seed, int max_iterations) {
+      [](VRef V_in, FRef F_in, int regions, unsigned seed, int max_iterations,
+         py::object progress) {
         // Copies, taken with the GIL held: another thread may change the arrays meanwhile.
         const MatrixX3d V = V_in;
         const MatrixX3i F = F_in;
         check_arrays(V, F);
-        py::gil_scoped_release release;
-        SurfaceTopology topo(F, int(V.rows()));
-        VsaOptions o;
-        o.regions = regions;
-        o.seed = seed;
-        o.max_iterations = max_iterations;
-        VsaResult r = segment_vsa(V, F, topo, o);
-        py::gil_scoped_acquire acquire;
+        const Progress report = python_progress(progress);
+        VsaResult r;
+        {
+          py::gil_scoped_release release;
+          SurfaceTopology topo(F, int(V.rows()));
+          VsaOptions o;
+          o.regions = regions;
+          o.seed = seed;
+          o.max_iterations = max_iterations;
+          r = segment_vsa(V, F, topo, o, report);
+        }
         return py::array_t<int>(py::ssize_t(r.labels.size()), r.labels.data());
       },
       py::arg("V"), py::arg("F"), py::arg("regions") = 24, py::arg("seed") = 0u,
-      py::arg("max_iterations") = 40);
+      py::arg("max_iterations") = 40, py::arg("progress") = py::none());
 
   py::class_<BorderPolyline>(m, "BorderPolyline")
       .def_property_readonly(

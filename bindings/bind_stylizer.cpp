@@ -47,7 +47,7 @@ void bind_stylizer(py::module_& m) {
   py::class_<Stylizer>(m, "Stylizer")
       .def(py::init([](VRef V, FRef F, const std::vector<int>& labels,
                        const std::map<std::string, Landmark>& landmarks, double chord_tolerance,
-                       double default_width, int levels) {
+                       double default_width, int levels, py::object progress) {
              AbstractionOptions a;
              a.chord_tolerance = chord_tolerance;
              PyramidOptions p;
@@ -56,11 +56,13 @@ void bind_stylizer(py::module_& m) {
              // Copies, taken with the GIL held: another thread may change the arrays meanwhile.
              const MatrixX3d V_copy = V;
              const MatrixX3i F_copy = F;
+             const Progress report = python_progress(progress);
              py::gil_scoped_release release;
-             return std::make_unique<Stylizer>(V_copy, F_copy, labels, landmarks, a, p);
+             return std::make_unique<Stylizer>(V_copy, F_copy, labels, landmarks, a, p, report);
            }),
            py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
-           py::arg("chord_tolerance") = 0.2, py::arg("default_width") = 0.03, py::arg("levels") = 9)
+           py::arg("chord_tolerance") = 0.2, py::arg("default_width") = 0.03, py::arg("levels") = 9,
+           py::arg("progress") = py::none())
       .def("set_params",
            [](py::handle self, const py::kwargs& kw) {
              Stylizer& s = checked(self);

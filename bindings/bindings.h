@@ -7,6 +7,7 @@
 
 #include "look_json.h"
 #include "mesh/mesh.h"
+#include "progress.h"
 
 namespace lanteri::bindings {
 
@@ -21,6 +22,17 @@ void bind_regions(py::module_& m);
 void bind_stylizer(py::module_& m);
 void bind_measure(py::module_& m);
 void bind_look(py::module_& m);
+
+// A Python callable progress(fraction, stage) -> bool (None or True go on) as a core Progress,
+// called with the GIL taken; None gives no progress. Destroy the result with the GIL held.
+inline Progress python_progress(const py::object& progress) {
+  if (progress.is_none()) return {};
+  return [progress](double fraction, const std::string& stage) {
+    py::gil_scoped_acquire acquire;
+    py::object keep = progress(fraction, stage);
+    return keep.is_none() || keep.cast<bool>();
+  };
+}
 
 // A Python value (dict, list, number, bool, str, None, numpy scalar) as JSON, NaN kept as NaN.
 nlohmann::ordered_json to_json(py::handle h);

@@ -17,6 +17,7 @@ configure_file(regions/face_template_data.cpp.in
   ${CMAKE_CURRENT_BINARY_DIR}/face_template_data.cpp @ONLY)
 
 add_library(lanteri_core STATIC
+  progress.cpp
   mesh/mesh.cpp
   mesh/mesh_io.cpp
   mesh/builtin.cpp

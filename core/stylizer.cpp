@@ -94,8 +94,16 @@ MatrixX3i well_shaped_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3
 Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
                    const std::vector<int>& labels, const std::map<std::string, Landmark>& landmarks,
                    const AbstractionOptions& abstraction_options,
-                   const PyramidOptions& pyramid_options)
+                   const PyramidOptions& pyramid_options, const Progress& progress)
     : F_(F), landmarks_(landmarks) {
+  // Each stage's share of the whole, from its time at 375k vertices.
+  const ProgressStage checking(progress, 0.0, 0.09, "checking the mesh");
+  const ProgressStage anchoring(progress, 0.09, 0.12, "placing the anchors");
+  const ProgressStage weighting(progress, 0.12, 0.63, "diffusing the skinning weights");
+  const ProgressStage correcting(progress, 0.63, 0.92, "solving the anchor correction");
+  const ProgressStage smoothing(progress, 0.92, 0.99, "solving the smoothing field");
+  const ProgressStage solving(progress, 0.99, 1.0, "setting up the solver");
+  checking.report(0);
   auto t0 = Clock::now();
   check_arrays(V, F_);
   check_working_range(V);
@@ -133,6 +141,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   warnings_ = report.warnings();
   setup_seconds["topology"] = since(t0);
 
+  anchoring.report(0);
   t0 = Clock::now();
   abstraction_ =
       std::make_unique<Abstraction>(build_abstraction(V, F_, *topo_, labels, abstraction_options));
@@ -148,18 +157,21 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
                      std::to_string(kMaxStylizedRegions) +
                      " (the paper uses 24 to 32): segment again, or merge the small patches");
 
+  weighting.report(0);
   t0 = Clock::now();
   pyramid_ = std::make_unique<SkinningPyramid>(V, F_, *topo_, abstraction_->graph.labels, K,
-                                               pyramid_options);
+                                               pyramid_options, weighting);
   setup_seconds["pyramid"] = since(t0);
   t0 = Clock::now();
-  correction_ = std::make_unique<AnchorCorrection>(V, F_, *topo_, *abstraction_, *pyramid_);
+  correction_ =
+      std::make_unique<AnchorCorrection>(V, F_, *topo_, *abstraction_, *pyramid_, correcting);
   guard_ = sliver_guard(*abstraction_);
   setup_seconds["anchor_correction"] = since(t0);
   t0 = Clock::now();
-  smoothing_ = std::make_unique<SmoothingField>(V, F_, *topo_, abstraction_->graph);
+  smoothing_ = std::make_unique<SmoothingField>(V, F_, *topo_, abstraction_->graph, smoothing);
   setup_seconds["smoothing_field"] = since(t0);
 
+  solving.report(0);
   t0 = Clock::now();
   border_smoothing_.assign(smoothing_->borders().size(), std::nan(""));
   region_planarize_.assign(size_t(K), std::nan(""));
@@ -212,6 +224,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   diagonal_ = bounding_box_diagonal(V);
   // Give the set-up's scratch memory back to the system, so what stays is what updates use.
   malloc_trim(0);
+  solving.report(1);
 }
 
 void Stylizer::set_params(const StyleParams& p) {

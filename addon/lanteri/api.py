@@ -75,13 +75,23 @@ def check_mesh(V, F) -> dict:
     return _core.check_mesh(_vertices(V), _faces(F))
 
 
-def segment_vsa(V, F, regions: int = 24, seed: int = 0, max_iterations: int = 40) -> np.ndarray:
+def _progress(progress):
+    if progress is not None and not callable(progress):
+        raise ValueError("progress must be a function (fraction, stage) -> bool")
+    return progress
+
+
+def segment_vsa(V, F, regions: int = 24, seed: int = 0, max_iterations: int = 40,
+                progress=None) -> np.ndarray:
     """Variational Shape Approximation (L2,1): #F labels in 0..regions-1, each region connected.
 
-    Deterministic for a given ``seed``; independent of units."""
+    Deterministic for a given ``seed``; independent of units. ``progress(fraction, stage)`` is
+    called once per seed and per iteration, and cancels (raising ``Cancelled``) by returning
+    False."""
     if int(regions) != regions or regions < 1:
         raise ValueError(f"regions must be a positive whole number, got {regions!r}")
-    return _core.segment_vsa(_vertices(V), _faces(F), int(regions), int(seed), int(max_iterations))
+    return _core.segment_vsa(_vertices(V), _faces(F), int(regions), int(seed), int(max_iterations),
+                             _progress(progress))
 
 
 FitResult = _core.TemplateFitResult
@@ -113,12 +123,10 @@ def fit_template(V, F, up: str = "z", forward: str = "-y", landmarks=None, progr
         if p.shape != (3,) or not np.isfinite(p).all():
             raise ValueError(f"landmark {name!r} must be three finite numbers [x, y, z]")
         points[name] = p
-    if progress is not None and not callable(progress):
-        raise ValueError("progress must be a function (fraction, stage) -> bool")
     if int(iterations) != iterations or iterations < 1:
         raise ValueError(f"iterations must be a positive whole number, got {iterations!r}")
     return _core.fit_template(_vertices(V), _faces(F), str(up), str(forward), points,
-                              int(iterations), progress)
+                              int(iterations), _progress(progress))
 
 
 def face_template():
@@ -188,12 +196,16 @@ class Stylizer:
     """
 
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,
-                 chord_tolerance: float = 0.2, default_width: float = 0.03, levels: int = 9):
+                 chord_tolerance: float = 0.2, default_width: float = 0.03, levels: int = 9,
+                 progress=None):
+        """``progress(fraction, stage)`` is called through the set-up (several times within its
+        long stages) and cancels it, raising ``Cancelled``, by returning False."""
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)
         self._impl = _core.Stylizer(V, F, labels, _landmarks(V, F, landmarks),
-                                    float(chord_tolerance), float(default_width), int(levels))
+                                    float(chord_tolerance), float(default_width), int(levels),
+                                    _progress(progress))
 
     def set_params(self, **params) -> None:
         """Global controls by name (``lanteri.CONTROLS``: exaggeration, planarity, area, edge,

@@ -37,7 +37,9 @@ struct FaceGraph {
 }  // namespace
 
 VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
-                      const VsaOptions& options) {
+                      const VsaOptions& options, const Progress& progress) {
+  const ProgressStage seeding(progress, 0.0, 0.2, "placing the seeds");
+  const ProgressStage fitting(progress, 0.2, 1.0, "fitting the planes");
   const int nF = int(F.rows());
   const int K = options.regions;
   if (K < 1 || K > nF)
@@ -68,6 +70,7 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
     using Item = std::pair<uint64_t, int>;
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
     for (int s = 0; s < K; ++s) {
+      seeding.report(double(s) / K);
       seeds.push_back(next);
       dist[size_t(next)] = 0;
       queue.push({0, next});
@@ -120,6 +123,7 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
   // Proxies start as the seeds' normals.
   for (int p = 0; p < K; ++p) result.proxy_normals.row(p) = geom.normal.row(seeds[size_t(p)]);
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
+    fitting.report(double(iteration) / options.max_iterations);
     // Flood: every face goes to the proxy that reaches it with the smallest error first.
     std::fill(result.labels.begin(), result.labels.end(), -1);
     MinQueue queue;
@@ -170,6 +174,7 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
       }
     }
   }
+  fitting.report(1);
   result.labels = best_labels;
   // Proxies of the partition returned.
   MatrixX3d sum = MatrixX3d::Zero(K, 3);

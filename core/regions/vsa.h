@@ -24,8 +24,9 @@ struct VsaResult : Segmentation {
 
 // Segments the mesh into K planar-ish regions. Errors are compared on the mesh rescaled to unit
 // area, so the labels do not depend on units. Throws InputError if K is not in [1, #F] or the
-// mesh has more separate parts than K.
+// mesh has more separate parts than K. Reports to `progress` once per seed and per iteration;
+// throws Cancelled when it says stop.
 VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
-                      const VsaOptions& options);
+                      const VsaOptions& options, const Progress& progress = {});
 
 }  // namespace lanteri

@@ -76,7 +76,7 @@ std::vector<AnchorCorrection::Row> AnchorCorrection::sparse_rows(const Eigen::Ma
 
 AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
                                    const SurfaceTopology& topo, const Abstraction& abs,
-                                   const SkinningPyramid& pyramid) {
+                                   const SkinningPyramid& pyramid, const ProgressStage& progress) {
   const int K = abs.graph.region_count;
   const int nV = int(V.rows());
   const auto hats = hat_weights(V, abs);
@@ -94,8 +94,10 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
   std::vector<std::vector<Row>> rows(static_cast<size_t>(K));
   std::vector<int> local(size_t(nV), -1);
   std::vector<char> in_band(size_t(nV), 0);
+  ParallelProgress steps(progress, K);
 #pragma omp parallel for schedule(dynamic, 1) firstprivate(local, in_band)
   for (int r = 0; r < K; ++r) {
+    if (!steps.step()) continue;
     auto& verts = band[size_t(r)];
     std::sort(verts.begin(), verts.end());
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
@@ -144,6 +146,7 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
     for (size_t i = 0; i < rows[size_t(r)].size(); ++i) rows[size_t(r)][i].vertex = verts[i];
     for (int v : verts) local[size_t(v)] = -1, in_band[size_t(v)] = 0;
   }
+  steps.finish();
   // Per vertex, its regions' entries.
   offsets_.assign(size_t(nV) + 1, 0);
   for (int r = 0; r < K; ++r)

@@ -23,7 +23,8 @@ class AnchorCorrection {
  public:
   // The band of region r is where the pyramid's widest level gives r a weight (kBandWeight).
   AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
-                   const Abstraction& abstraction, const SkinningPyramid& pyramid);
+                   const Abstraction& abstraction, const SkinningPyramid& pyramid,
+                   const ProgressStage& progress = ProgressStage::silent());
 
   // Region r's correction weights at vertex v (one per each of its `anchors` anchors, in
   // abstraction.region_anchors[r] order), empty where v is outside r's band.

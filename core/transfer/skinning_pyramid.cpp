@@ -10,7 +10,7 @@ namespace lanteri {
 
 SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
                                  const SurfaceTopology& topo, const std::vector<int>& labels, int K,
-                                 const PyramidOptions& options)
+                                 const PyramidOptions& options, const ProgressStage& progress)
     : K_(K) {
   const int nV = int(V.rows());
   const int L = std::max(1, options.levels);
@@ -65,6 +65,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
   // below 2e-4 (under the 1e-3 drop threshold), so sweeps skip vertices farther from the border.
   auto reach = [](int k) { return int(std::ceil(2.5 * std::sqrt(double(k)) + 2.0)); };
   const int max_depth = std::min(total_iterations, reach(total_iterations));
+  ParallelProgress steps(progress, D);
 #pragma omp parallel
   {
     std::vector<int> local_of(size_t(nV), -1);
@@ -73,7 +74,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
 #pragma omp for schedule(dynamic, 1)
     for (int d = 0; d < D; ++d) {
       const auto& verts = domain_vertices[size_t(d)];
-      if (verts.empty()) continue;
+      if (!steps.step() || verts.empty()) continue;
       auto share = [&](int v) {
         const int b = topo.vertex_face_offsets[size_t(v)],
                   e = topo.vertex_face_offsets[size_t(v) + 1];
@@ -172,6 +173,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       for (int v : order) local_of[size_t(v)] = -1;
     }
   }
+  steps.finish();
   // Assemble each level's CSR and renormalize what the drop removed.
   levels_.resize(size_t(levels_used));
   for (int l = 0; l < levels_used; ++l) {

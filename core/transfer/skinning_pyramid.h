@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mesh/mesh.h"
+#include "progress.h"
 
 namespace lanteri {
 
@@ -44,7 +45,8 @@ class SkinningPyramid {
  public:
   // labels  #F region per face (-1 = outside), K regions.
   SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
-                  const std::vector<int>& labels, int K, const PyramidOptions& options = {});
+                  const std::vector<int>& labels, int K, const PyramidOptions& options = {},
+                  const ProgressStage& progress = ProgressStage::silent());
 
   int levels() const { return int(levels_.size()); }
   int region_count() const { return K_; }  // slot K is outside

@@ -8,7 +8,8 @@
 namespace lanteri {
 
 SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F,
-                               const SurfaceTopology& /*topo*/, const RegionGraph& graph)
+                               const SurfaceTopology& /*topo*/, const RegionGraph& graph,
+                               const ProgressStage& progress)
     : K_(graph.region_count) {
   const int nV = int(V.rows());
   const int D = K_ + 1;  // domain K is the outside faces
@@ -47,11 +48,12 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F,
   }
   domains_.resize(size_t(D));
   std::vector<int> local(size_t(nV), -1);
+  ParallelProgress steps(progress, D);
 #pragma omp parallel for schedule(dynamic, 1) firstprivate(local)
   for (int d = 0; d < D; ++d) {
     Domain& dom = domains_[size_t(d)];
     const auto& faces = domain_faces[size_t(d)];
-    if (faces.empty()) continue;
+    if (!steps.step() || faces.empty()) continue;
     for (size_t b = 0; b < borders_.size(); ++b)
       if (border_domains_[b][0] == d || border_domains_[b][1] == d)
         dom.border_ids.push_back(int(b));
@@ -104,6 +106,7 @@ SmoothingField::SmoothingField(const MatrixX3d& V, const MatrixX3i& F,
     dom.phi = (phi * 65535.0).array().round().cast<uint16_t>().matrix();
     for (int v : verts) local[size_t(v)] = -1;
   }
+  steps.finish();
 }
 
 int SmoothingField::border_index(int region, int other) const {

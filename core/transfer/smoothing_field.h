@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "progress.h"
 #include "regions/region_graph.h"
 
 namespace lanteri {
@@ -21,7 +22,7 @@ struct SmoothingBorder {
 class SmoothingField {
  public:
   SmoothingField(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
-                 const RegionGraph& graph);
+                 const RegionGraph& graph, const ProgressStage& progress = ProgressStage::silent());
 
   const std::vector<SmoothingBorder>& borders() const { return borders_; }
   int border_index(int region, int other) const;  // -1 if none

@@ -516,3 +516,26 @@ print("MISSING-CORE-OK")
 """)
     result = subprocess.run(blender_command(script), capture_output=True, text=True, timeout=120)
     assert "MISSING-CORE-OK" in result.stdout, result.stdout + result.stderr
+
+
+def test_esc_stops_the_core_work_not_just_the_wait(segmented):
+    """A cancelled job's segmentation or set-up raises Cancelled from inside the core (the CPU
+    stops), and a job let run reports its progress up to the end."""
+    from lanteri.blender import jobs, live, regions
+
+    def cancelled_at_once(work):
+        def run(job):
+            job.cancel()
+            return work(job)
+        return jobs.Job(run)
+
+    _, setup = live.setup_request(segmented)  # nothing cached yet: a request
+    with pytest.raises(lanteri.Cancelled):
+        cancelled_at_once(setup.build).wait(60)
+    segment = regions.prepare(segmented)
+    with pytest.raises(lanteri.Cancelled):
+        cancelled_at_once(lambda job: regions.compute(segment, job)).wait(60)
+
+    job = jobs.Job(setup.build)
+    job.wait(60)
+    assert job.progress == 1.0 and job.stage == "setting up the solver"

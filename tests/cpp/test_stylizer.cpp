@@ -248,5 +248,51 @@ TEST(Stylizer, LanteriConstraintsSeePlanarization) {
   EXPECT_FALSE(s.last_update_solved()) << "smoothing never re-solves";
 }
 
+// The set-up reports every stage in order, several times within the long ones, ends at 1, and a
+// "stop" answer at any call ends it with Cancelled; an error the callback throws from inside a
+// parallel stage comes out as itself (OpenMP regions must not be left by an exception).
+TEST(Stylizer, SetupReportsProgressAndCancels) {
+  const auto& h = test::head(4);
+  const NamedMesh head{"builtin_head(4)", h.V, h.F};
+  const auto labels = test::vsa_labels(head, 24);
+  std::vector<std::pair<double, std::string>> seen;
+  const Progress record = [&](double f, const std::string& stage) {
+    seen.emplace_back(f, stage);
+    return true;
+  };
+  Stylizer s(h.V, h.F, labels, head_landmarks(h), {}, {}, record);
+  // Within the parallel stages only the calling thread reports, about once per region it does.
+  ASSERT_GE(seen.size(), size_t(24));
+  EXPECT_EQ(seen.front().first, 0.0);
+  EXPECT_EQ(seen.back().first, 1.0);
+  std::vector<std::string> stages;
+  for (size_t i = 0; i < seen.size(); ++i) {
+    if (i) EXPECT_LE(seen[i - 1].first, seen[i].first) << seen[i].second;
+    if (stages.empty() || stages.back() != seen[i].second) stages.push_back(seen[i].second);
+  }
+  EXPECT_EQ(stages.size(), 6u);  // each stage once, in order
+
+  // Stop in each stage: at its only call, or at its first one past where it started (inside
+  // the parallel stages; the solver's set-up reports its start and its end).
+  std::map<std::string, std::pair<int, double>> first;  // stage -> calls, first fraction
+  for (const auto& [f, stage] : seen)
+    if (!first[stage].first++) first[stage].second = f;
+  for (const std::string& stage : stages) {
+    for (bool fail : {false, true}) {
+      const auto [count, start] = first[stage];
+      const Progress stop = [&, count = count, start = start](double f,
+                                                              const std::string& now) -> bool {
+        if (now != stage || (count > 1 && f <= start)) return true;
+        if (fail) throw std::logic_error("from the callback");
+        return false;
+      };
+      if (fail)
+        EXPECT_THROW(Stylizer(h.V, h.F, labels, {}, {}, {}, stop), std::logic_error) << stage;
+      else
+        EXPECT_THROW(Stylizer(h.V, h.F, labels, {}, {}, {}, stop), Cancelled) << stage;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lanteri

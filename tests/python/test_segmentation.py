@@ -102,3 +102,15 @@ def test_abstraction_size_suits_the_solve(head_scan):
     # The paper's abstracted meshes have fewer than 100 vertices for 32 planes.
     assert 40 <= len(a.anchors) <= 150
     assert a.anchor_fixed.any() and not a.anchor_fixed.all()  # the open neck and eyes are fixed
+
+
+def test_vsa_reports_progress_and_cancels(builtin_head):
+    V, F, _ = builtin_head
+    seen = []
+    labels = lanteri.segment_vsa(V, F, 24, progress=lambda f, stage: seen.append(f) or True)
+    assert seen[0] == 0 and seen[-1] == 1 and np.all(np.diff(seen) >= 0) and len(seen) > 24
+    assert np.array_equal(labels, lanteri.segment_vsa(V, F, 24))
+    with pytest.raises(lanteri.Cancelled):
+        lanteri.segment_vsa(V, F, 24, progress=lambda f, stage: f < 0.5)
+    with pytest.raises(ValueError, match="progress must be a function"):
+        lanteri.segment_vsa(V, F, 24, progress="yes")

@@ -3,6 +3,9 @@ bunny, and the built-in bust: invariants, known cases and regression figures."""
 
 from __future__ import annotations
 
+import threading
+import time
+
 import numpy as np
 import pytest
 from conftest import face_normals, region_plane_angles
@@ -317,3 +320,55 @@ def test_bad_border_values_and_positions(builtin_head):
         lanteri.Stylizer(V, F, labels, {"nose_tip": (face, [0.5, 0.5, 0.5])})
     s2 = lanteri.Stylizer(V, F, labels, {"nose_tip": (face, [0.2, 0.3, 0.5])})
     assert s2.measures == ["nose_tip (position)"]
+
+
+def test_setup_reports_progress_and_cancels(builtin_head):
+    V, F, landmarks = builtin_head
+    labels = lanteri.segment_vsa(V, F, 24)
+    seen = []
+    s = lanteri.Stylizer(V, F, labels, landmarks,
+                         progress=lambda f, stage: seen.append((f, stage)) or True)
+    fractions = [f for f, _ in seen]
+    assert fractions[0] == 0 and fractions[-1] == 1 and np.all(np.diff(fractions) >= 0)
+    assert "diffusing the skinning weights" in {stage for _, stage in seen}
+    unwatched = lanteri.Stylizer(V, F, labels, landmarks)
+    assert np.array_equal(s.update(), unwatched.update())  # watching changes nothing
+
+    with pytest.raises(lanteri.Cancelled):
+        lanteri.Stylizer(V, F, labels, landmarks, progress=lambda f, stage: f < 0.5)
+
+    def broken(f, stage):  # an error in the callback, raised from inside a parallel stage
+        if f > 0.3:
+            raise KeyError("from the callback")
+        return True
+
+    with pytest.raises(KeyError, match="from the callback"):
+        lanteri.Stylizer(V, F, labels, landmarks, progress=broken)
+    with pytest.raises(ValueError, match="progress must be a function"):
+        lanteri.Stylizer(V, F, labels, landmarks, progress=0.5)
+
+
+def test_cancelling_from_another_thread_stops_the_setup_soon():
+    """What Esc does in Blender: the worker's set-up ends within a fraction of its length."""
+    V, F, landmarks = lanteri.builtin_head(6)
+    labels = lanteri.segment_vsa(V, F, 24)
+    t = time.perf_counter()
+    lanteri.Stylizer(V, F, labels, landmarks)
+    full = time.perf_counter() - t
+    stop = threading.Event()
+    outcome = {}
+
+    def work():
+        try:
+            lanteri.Stylizer(V, F, labels, landmarks, progress=lambda f, stage: not stop.is_set())
+        except lanteri.Cancelled:
+            outcome["ended"] = time.perf_counter()
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    time.sleep(0.3 * full)
+    stop.set()
+    asked = time.perf_counter()
+    worker.join(timeout=60)
+    assert "ended" in outcome, "the set-up was not cancelled"
+    assert outcome["ended"] - asked < 0.5 * full, (outcome["ended"] - asked, full)

@@ -3,8 +3,9 @@
 The core releases the GIL in its long calls, so a ``threading.Thread`` runs them while Blender's
 event loop keeps drawing; a modal operator polls ``Job.done`` from its timer. Only the worker
 touches the core objects it builds until it is done (they are not safe to share between threads),
-and only the main thread touches ``bpy``. Cancelling cannot interrupt a core call: the job is
-abandoned and its result dropped when it ends.
+and only the main thread touches ``bpy``. Cancelling stops the core's long calls (segmentation,
+registration, set-up) through their progress callback within a second; the job's result is
+dropped either way.
 """
 
 import threading
@@ -60,3 +61,8 @@ class Job:
         if stage:
             self.stage = stage
         return not self.cancelled
+
+    def part(self, begin, end):
+        """A progress callback for one step that spans [begin, end] of this job."""
+        return lambda fraction, stage=None: self.report_progress(
+            begin + (end - begin) * float(fraction), stage)

@@ -42,8 +42,10 @@ class SetupRequest:
         self.reason = ""
 
     def build(self, job=None):
+        """Raises ``Cancelled`` soon after ``job`` is cancelled."""
         stylizer = core.api.Stylizer(self.data.V, self.data.F, self.tri_labels,
-                                     self.landmarks or None)
+                                     self.landmarks or None,
+                                     progress=job.report_progress if job is not None else None)
         # The first update solves the rest state from scratch (a quarter second at 375k): here,
         # so the main thread's first update, with the artist's look, starts warm.
         stylizer.update()

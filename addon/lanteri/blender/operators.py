@@ -390,7 +390,9 @@ class LANTERI_OT_stylize_live(bpy.types.Operator):
                     if self._job.done:
                         self._setup_done(context)
                     else:
-                        _status_text(context, f"Lanteri: setting up … {self._job.seconds:.0f} s"
+                        job = self._job
+                        context.window_manager.progress_update(int(100 * job.progress))
+                        _status_text(context, f"Lanteri: {job.stage} … {job.seconds:.0f} s"
                                      "  ·  Esc cancels")
                 return {"PASS_THROUGH"}
             if session.request == "finish" or (pressed and (

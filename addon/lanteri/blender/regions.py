@@ -89,9 +89,9 @@ def compute(request, job=None):
         tri_labels = per_polygon.astype(np.int32)[data.tri_polygon]
     else:
         if job is not None:
-            job.report_progress(0.1, "finding the planes")
+            progress = job.part(0.1, 0.7)
         tri_labels = api.segment_vsa(data.V, data.F, regions=request.region_count,
-                                     seed=request.seed)
+                                     seed=request.seed, progress=progress)
     if job is not None:
         if job.cancelled:
             return None

@@ -124,6 +124,33 @@ TEST(Vsa, MorePartsThanRegionsThrows) {
 }
 
 // Fandisk is CAD: its planes meet at crisp creases, and VSA's borders must find them.
+// Progress goes 0 -> 1 without stepping back, once per seed and per iteration; a "stop" answer
+// ends the segmentation with Cancelled at that very call.
+TEST(Vsa, ReportsProgressAndCancels) {
+  const NamedMesh head{"builtin_head(4)", test::head(4).V, test::head(4).F};
+  const SurfaceTopology topo(head.F, int(head.V.rows()));
+  VsaOptions o;
+  std::vector<double> seen;
+  const Progress record = [&](double f, const std::string& stage) {
+    EXPECT_FALSE(stage.empty());
+    seen.push_back(f);
+    return true;
+  };
+  const VsaResult r = segment_vsa(head.V, head.F, topo, o, record);
+  ASSERT_GE(seen.size(), size_t(o.regions + r.iterations));
+  EXPECT_EQ(seen.front(), 0.0);
+  EXPECT_EQ(seen.back(), 1.0);
+  for (size_t i = 1; i < seen.size(); ++i) EXPECT_LE(seen[i - 1], seen[i]) << i;
+  EXPECT_EQ(segment_vsa(head.V, head.F, topo, o).labels, r.labels);  // progress changes nothing
+
+  for (int stop_at : {1, o.regions + 2}) {
+    int calls = 0;
+    const Progress stop = [&](double, const std::string&) { return ++calls < stop_at; };
+    EXPECT_THROW(segment_vsa(head.V, head.F, topo, o, stop), Cancelled);
+    EXPECT_EQ(calls, stop_at);
+  }
+}
+
 TEST(Vsa, FandiskBordersFollowCreases) {
   LANTERI_REQUIRE_SHARED();
   const NamedMesh m = test::shared_model("fandisk.obj");
