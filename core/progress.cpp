@@ -22,10 +22,15 @@ ProgressStage ProgressStage::part(double b, double e, std::string stage) const {
 }
 
 bool ParallelProgress::step() {
-  const int done = done_.fetch_add(1, std::memory_order_relaxed) + 1;
+  done_.fetch_add(1, std::memory_order_relaxed);
+  return poll();
+}
+
+bool ParallelProgress::poll() {
   if (stopped()) return false;
   if (stage_.active() && omp_get_thread_num() == 0) {
     try {
+      const int done = done_.load(std::memory_order_relaxed);
       stage_.report(double(done) / double(std::max(iterations_, 1)));
     } catch (...) {
       error_ = std::current_exception();  // only this thread writes it

@@ -43,10 +43,15 @@ class ProgressStage {
 // leave an OpenMP region), re-throwing the callback's own error if it raised one.
 class ParallelProgress {
  public:
+  // Reports the stage's start (and may throw Cancelled): call it before the loop.
   ParallelProgress(const ProgressStage& stage, int iterations)
-      : stage_(stage), iterations_(iterations) {}
+      : stage_(stage), iterations_(iterations) {
+    stage_.report(0);
+  }
   // Counts one iteration done; returns false once the work should stop.
   bool step();
+  // Within a long iteration: asks again (calling thread) or looks (others); false: stop.
+  bool poll();
   bool stopped() const { return stop_.load(std::memory_order_relaxed); }
   void finish() const;
 

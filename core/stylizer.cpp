@@ -157,7 +157,6 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
                      std::to_string(kMaxStylizedRegions) +
                      " (the paper uses 24 to 32): segment again, or merge the small patches");
 
-  weighting.report(0);
   t0 = Clock::now();
   pyramid_ = std::make_unique<SkinningPyramid>(V, F_, *topo_, abstraction_->graph.labels, K,
                                                pyramid_options, weighting);

@@ -29,7 +29,7 @@ class Stylizer {
  public:
   // V  #V by 3, F  #F by 3, labels  #F region per face (-1 = outside). The set-up reports each
   // stage to `progress`, several times within the long ones, and throws Cancelled (within a
-  // fraction of a second at 375k vertices) when it says stop.
+  // 0.7 s at 375k vertices) when it says stop.
   Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const MatrixX3i>& F,
            const std::vector<int>& labels, const std::map<std::string, Landmark>& landmarks = {},
            const AbstractionOptions& abstraction_options = {},

@@ -140,7 +140,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       float* b = nxt.data();
       const int* nb = neighbours.data();
       const int* off = offsets.data();
-      for (int l = 1; l < levels_used; ++l) {
+      for (int l = 1; l < levels_used && steps.poll(); ++l) {
         for (; done < iterations_[size_t(l)]; ++done) {
           const int k = done + 1;
           const int depth = std::min({k, reach(k), int(depth_start.size()) - 2});

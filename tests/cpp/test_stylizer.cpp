@@ -272,17 +272,19 @@ TEST(Stylizer, SetupReportsProgressAndCancels) {
   }
   EXPECT_EQ(stages.size(), 6u);  // each stage once, in order
 
-  // Stop in each stage: at its only call, or at its first one past where it started (inside
-  // the parallel stages; the solver's set-up reports its start and its end).
-  std::map<std::string, std::pair<int, double>> first;  // stage -> calls, first fraction
+  // Stop at each stage's first call, and once inside the weights' parallel loop (past the
+  // stage's own first report). How many calls the parallel stages make varies from run to run.
+  std::vector<std::pair<std::string, double>> stops;
+  for (const std::string& stage : stages) stops.emplace_back(stage, -1.0);
   for (const auto& [f, stage] : seen)
-    if (!first[stage].first++) first[stage].second = f;
-  for (const std::string& stage : stages) {
+    if (stage == "diffusing the skinning weights") {
+      stops.emplace_back(stage, f);
+      break;
+    }
+  for (const auto& [stage, after] : stops) {
     for (bool fail : {false, true}) {
-      const auto [count, start] = first[stage];
-      const Progress stop = [&, count = count, start = start](double f,
-                                                              const std::string& now) -> bool {
-        if (now != stage || (count > 1 && f <= start)) return true;
+      const Progress stop = [&, after = after](double f, const std::string& now) -> bool {
+        if (now != stage || f <= after) return true;
         if (fail) throw std::logic_error("from the callback");
         return false;
       };
