@@ -5,6 +5,7 @@ Run: blender -b --factory-startup --python-exit-code 1 --python tests/blender/ru
 
 import json
 import math
+import types
 
 import bmesh
 import bpy
@@ -173,6 +174,44 @@ def test_landmarks_follow_the_vertex_groups(head):
     assert "chin_tip" not in again and again["nose_tip"] == moved
     group.add([moved], 0.0, "REPLACE")  # weight 0: not a landmark any more
     assert "nose_tip" not in meshio.read_landmarks(head)
+
+
+def test_landmarks_are_found_again_after_a_reload_without_a_walk(head, tmp_path):
+    """The last answer is kept in the object's settings: after a reload (no in-memory cache) it
+    is checked, not searched for; a stale one (changed by hand) still gives the right vertex."""
+    found = meshio.read_landmarks(head)
+    name, path = head.name, str(tmp_path / "landmarks.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    head = bpy.data.objects[name]
+    meshio._landmark_cache.clear()
+
+    class Unwalkable:  # the vertices can be counted, not iterated
+        def __init__(self, vertices):
+            self._n = len(vertices)
+
+        def __len__(self):
+            return self._n
+
+        def __iter__(self):
+            raise AssertionError("walked the vertices")
+
+    class Watched:
+        def __init__(self, obj):
+            self._obj = obj
+            self.data = types.SimpleNamespace(vertices=Unwalkable(obj.data.vertices))
+
+        def __getattr__(self, attribute):
+            return getattr(self._obj, attribute)
+
+    assert meshio.read_landmarks(Watched(head)) == found
+    assert found["chin_tip"] > 0
+    earlier = found["chin_tip"] // 2
+    group = head.vertex_groups[meshio.LANDMARK_GROUP_PREFIX + "chin_tip"]
+    group.add([earlier], 1.0, "REPLACE")  # a second vertex, earlier in order: it is the first
+    group.remove([found["chin_tip"]])
+    meshio._landmark_cache.clear()
+    assert meshio.read_landmarks(head) == {**found, "chin_tip": earlier}
 
 
 def test_segment_never_touches_the_base_mesh(head):

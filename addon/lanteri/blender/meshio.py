@@ -3,6 +3,7 @@
 The base mesh is ``mesh.vertices`` (no modifiers, no shape keys): it is only ever read here.
 """
 
+import json
 import zlib
 
 import numpy as np
@@ -94,8 +95,9 @@ _landmark_cache = {}  # obj.as_pointer() -> the landmarks last read, checked bef
 def read_landmarks(obj):
     """Landmarks {name: vertex} from vertex groups named "Lanteri: <landmark>" (one vertex each:
     the first in vertex order). Blender has no fast way to list a group's vertices, so the last
-    answer is kept and only checked (same groups, each vertex still in its group) unless it fails;
-    a full read walks every vertex (0.1 s at 375k)."""
+    answer is kept (in memory, and in the object's settings for the next session) and only
+    checked (same groups, each vertex still in its group) unless it fails; a full read walks the
+    vertices until every group has one (0.2 s at 375k when it must go to the end)."""
     wanted = {}
     for group in obj.vertex_groups:
         if group.name.startswith(LANDMARK_GROUP_PREFIX):
@@ -104,17 +106,35 @@ def read_landmarks(obj):
                 wanted[group.index] = name
     if not wanted:
         return {}
-    cached = _landmark_cache.get(obj.as_pointer())
-    if cached is not None and _still_landmarks(obj, wanted, cached):
-        return dict(cached)
-    landmarks = {}
+    for cached in (_landmark_cache.get(obj.as_pointer()), _stored_landmarks(obj)):
+        if cached and _still_landmarks(obj, wanted, cached):
+            _landmark_cache[obj.as_pointer()] = dict(cached)
+            return dict(cached)
+    landmarks, count = {}, len(set(wanted.values()))
     for vertex in obj.data.vertices:
         for membership in vertex.groups:
             name = wanted.get(membership.group)
             if name is not None and membership.weight > 0 and name not in landmarks:
                 landmarks[name] = vertex.index
-    _landmark_cache[obj.as_pointer()] = dict(landmarks)
+        if len(landmarks) == count:
+            break
+    _remember_landmarks(obj, landmarks)
     return landmarks
+
+
+def _stored_landmarks(obj):
+    try:
+        stored = json.loads(obj.lanteri.landmark_vertices or "{}")
+        return {str(k): int(v) for k, v in stored.items()} if isinstance(stored, dict) else None
+    except (ValueError, TypeError, AttributeError):
+        return None  # not written by this version, or edited by hand: walk instead
+
+
+def _remember_landmarks(obj, landmarks):
+    _landmark_cache[obj.as_pointer()] = dict(landmarks)
+    text = json.dumps(dict(sorted(landmarks.items())))
+    if obj.lanteri.landmark_vertices != text:
+        obj.lanteri.landmark_vertices = text
 
 
 def _still_landmarks(obj, wanted, cached):
@@ -131,10 +151,15 @@ def _still_landmarks(obj, wanted, cached):
 
 def write_landmarks(obj, landmarks):
     _landmark_cache.pop(obj.as_pointer(), None)
+    known = _stored_landmarks(obj) or {}
     for name, vertex in landmarks.items():
         group_name = LANDMARK_GROUP_PREFIX + name
+        fresh = obj.vertex_groups.get(group_name) is None
         group = obj.vertex_groups.get(group_name) or obj.vertex_groups.new(name=group_name)
         group.add([int(vertex)], 1.0, "REPLACE")
+        if fresh or known.get(name, -1) > int(vertex):  # else an earlier vertex stays the first
+            known[name] = int(vertex)
+    _remember_landmarks(obj, known)
 
 
 def polygon_labels(obj):

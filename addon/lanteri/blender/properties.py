@@ -228,6 +228,9 @@ class LanteriObjectSettings(bpy.types.PropertyGroup):
         "setup_faces": IntProperty(default=-1),
         "setup_topology": StringProperty(default=""),
         "setup_hash": StringProperty(default=""),  # positions at set-up (before 0.2: all of it)
+        # The landmark groups' vertices as last found ({name: vertex}, JSON): checked, not
+        # trusted, so reading them after a reload needs no walk over every vertex.
+        "landmark_vertices": StringProperty(default=""),
 
         # Last message for the panel: status (info) and a warning or error.
         "status": StringProperty(default=""),
