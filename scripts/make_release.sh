@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds build/lanteri-<version>.zip: the package addon/lanteri with its compiled _core (CPython
-# 3.11, Linux x86-64) and blender_manifest.toml, in one top-level folder "lanteri/". The same zip
+# 3.11, Linux x86-64), blender_manifest.toml and the README (the manual the add-on opens), in one
+# top-level folder "lanteri/". The same zip
 # installs on Blender 3.4+ as a legacy add-on (Preferences > Add-ons > Install...) and on 4.2+ as
 # an extension (Preferences > Get Extensions > Install from Disk...).
 set -euo pipefail
@@ -22,6 +23,7 @@ with zipfile.ZipFile(temporary, "w", zipfile.ZIP_DEFLATED) as archive:
                 continue
             path = os.path.join(folder, name)
             archive.write(path, os.path.relpath(path, "addon"))
+    archive.write("README.md", "lanteri/README.md")  # the manual (Help > Lanteri > Lanteri Manual)
 os.replace(temporary, target)
 print(f"wrote {target} ({os.path.getsize(target) // 1024} KiB)")
 PY

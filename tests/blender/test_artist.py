@@ -530,6 +530,26 @@ def test_every_operator_is_in_a_menu():
     assert operators.LANTERI_OT_stylize_live.bl_label == "Stylize Live"
 
 
+def test_help_menu_offers_the_manual_and_a_bug_report(segmented):
+    layout = _Recorder()
+    menus._help_menu(types.SimpleNamespace(layout=layout), bpy.context)
+    assert layout.menus == ["LANTERI_MT_help"]
+    assert bpy.ops.lanteri.manual() == {"FINISHED"}
+    manual = bpy.data.texts["Lanteri Manual"].as_string()
+    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+        assert manual == f.read()
+    segmented.lanteri.warning = "1 region has no anchors."
+    assert bpy.ops.lanteri.bug_report() == {"FINISHED"}
+    report = bpy.data.texts["Lanteri Bug Report"].as_string()
+    assert f"Blender {bpy.app.version_string}" in report
+    assert f"{len(segmented.data.vertices)} vertices" in report
+    assert f"{len(segmented.lanteri.regions)} planes" in report
+    assert "last warning: 1 region has no anchors." in report
+    assert "native core: loaded" in report
+    assert bpy.ops.lanteri.bug_report() == {"FINISHED"}  # again: the same text, rewritten
+    assert bpy.data.texts["Lanteri Bug Report"].as_string() == report
+
+
 def test_tooltips_speak_words_first():
     """Tooltips are words; the paper's symbol, if any, comes last in parentheses."""
     import re
@@ -609,6 +629,8 @@ assert sys.modules[module].__file__.startswith({str(tmp_path)!r}), sys.modules[m
 bpy.ops.lanteri.add_head(subdivisions=3)
 assert bpy.ops.lanteri.segment() == {{"FINISHED"}}
 assert bpy.ops.lanteri.update() == {{"FINISHED"}}
+assert bpy.ops.lanteri.manual() == {{"FINISHED"}}  # the README shipped in the zip
+assert bpy.data.texts["Lanteri Manual"].lines[0].body.startswith("# Lanteri")
 print("INSTALL-OK")
 """)
     env = dict(os.environ, BLENDER_USER_SCRIPTS=str(tmp_path / "scripts"),

@@ -17,9 +17,9 @@
 
 import bpy
 
-from . import live, menus, operators, overlay, panels, properties, turntable, undo
+from . import live, menus, operators, overlay, panels, properties, support, turntable, undo
 
-CLASSES = (properties.CLASSES + turntable.PROPERTY_CLASSES + operators.CLASSES
+CLASSES = (properties.CLASSES + turntable.PROPERTY_CLASSES + operators.CLASSES + support.CLASSES
            + turntable.CLASSES + menus.CLASSES + panels.CLASSES + turntable.PANEL_CLASSES)
 
 

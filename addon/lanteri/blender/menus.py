@@ -1,5 +1,5 @@
-"""Menu entries, so every operator is in a menu and F3 finds it: Object > Lanteri, and
-Add > Mesh > Lanteri Head."""
+"""Menu entries, so every operator is in a menu and F3 finds it: Object > Lanteri,
+Add > Mesh > Lanteri Head, and Help > Lanteri."""
 
 import bpy
 
@@ -20,6 +20,17 @@ class LANTERI_MT_object(bpy.types.Menu):
         layout.operator("lanteri.apply_look", text="Apply Look …", icon="IMPORT")
         layout.separator()
         layout.operator("lanteri.turntable", text="Render Turntable …", icon="RENDER_ANIMATION")
+        layout.separator()
+        LANTERI_MT_help.draw(self, context)
+
+
+class LANTERI_MT_help(bpy.types.Menu):
+    bl_label = "Lanteri"
+    bl_idname = "LANTERI_MT_help"
+
+    def draw(self, context):
+        self.layout.operator("lanteri.manual", icon="HELP")
+        self.layout.operator("lanteri.bug_report", icon="URL")
 
 
 def _object_menu(self, context):
@@ -30,14 +41,21 @@ def _add_menu(self, context):
     self.layout.operator("lanteri.add_head", text="Lanteri Head", icon="USER")
 
 
-CLASSES = (LANTERI_MT_object,)
+def _help_menu(self, context):
+    self.layout.separator()
+    self.layout.menu(LANTERI_MT_help.bl_idname)
+
+
+CLASSES = (LANTERI_MT_object, LANTERI_MT_help)
 
 
 def register():
     bpy.types.VIEW3D_MT_object.append(_object_menu)
     bpy.types.VIEW3D_MT_mesh_add.append(_add_menu)
+    bpy.types.TOPBAR_MT_help.append(_help_menu)
 
 
 def unregister():
+    bpy.types.TOPBAR_MT_help.remove(_help_menu)
     bpy.types.VIEW3D_MT_mesh_add.remove(_add_menu)
     bpy.types.VIEW3D_MT_object.remove(_object_menu)
