@@ -1,10 +1,12 @@
 // libFuzzer target for the core API: a small random mesh, labels, landmarks and parameters
 // decoded from the input, through segment (VSA), abstract and stylize. Any InputError is a clean
-// refusal; a crash, a sanitizer report or a non-finite result from finite input is a finding.
+// refusal, and so is a set-up cancelled from its progress callback (at a point the input picks);
+// a crash, a sanitizer report or a non-finite result from finite input is a finding.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 
 #include "abstraction/abstraction.h"
@@ -61,7 +63,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const std::string& name = names[in.next() % names.size()];
       landmarks[name] = Landmark{name, int(in.next() % nV), -1, Vec3::Zero()};
     }
-    Stylizer s(V, F, labels, landmarks, abstraction);
+    // Some set-ups are cancelled at their n-th progress report (n = 1..15; 0: never).
+    const int stop_at = in.next() % 16;
+    int reports = 0;
+    const Progress progress = [&](double fraction, const std::string&) {
+      if (!(fraction >= 0 && fraction <= 1)) __builtin_trap();
+      return stop_at == 0 || ++reports < stop_at;
+    };
+    std::unique_ptr<Stylizer> made;
+    try {
+      made = std::make_unique<Stylizer>(V, F, labels, landmarks, abstraction, PyramidOptions{},
+                                        progress);
+    } catch (const Cancelled&) {
+      return 0;
+    }
+    Stylizer& s = *made;
     StyleParams p;
     p.coarse.exaggeration = in.unit() * 2.9;
     p.planarize = in.unit();
