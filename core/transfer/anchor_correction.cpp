@@ -50,7 +50,11 @@ std::vector<std::map<int, double>> hat_weights(const MatrixX3d& V, const Abstrac
 
 }  // namespace
 
-// The kTerms largest weights of each row of phi, renormalized and quantized.
+// The kTerms largest weights of each row of phi, less the next largest, renormalized and
+// quantized. Subtracting the first weight left out keeps the field continuous: where another
+// anchor overtakes the kTerms-th, both weigh zero, so the switch makes no step (a plain cut
+// left creases across the regions, visible in the shading). Anchors and border vertices have at
+// most two weights, so they keep theirs exactly.
 std::vector<AnchorCorrection::Row> AnchorCorrection::sparse_rows(const Eigen::MatrixXd& phi,
                                                                  int region) {
   std::vector<Row> out(size_t(phi.rows()));
@@ -59,16 +63,18 @@ std::vector<AnchorCorrection::Row> AnchorCorrection::sparse_rows(const Eigen::Ma
     order.clear();
     for (Eigen::Index a = 0; a < phi.cols(); ++a)
       if (phi(i, a) > 0) order.push_back({-std::min(phi(i, a), 1.0), int(a)});
-    const size_t n = std::min<size_t>(order.size(), kTerms);
-    std::partial_sort(order.begin(), order.begin() + long(n), order.end());
+    const size_t kept = std::min<size_t>(order.size(), kTerms);
+    const size_t sorted = std::min<size_t>(order.size(), kTerms + 1);
+    std::partial_sort(order.begin(), order.begin() + long(sorted), order.end());
+    const double floor = sorted > kept ? -order[kept].first : 0.0;
     double total = 0;
-    for (size_t k = 0; k < n; ++k) total -= order[k].first;
+    for (size_t k = 0; k < kept; ++k) total += -order[k].first - floor;
     Entry& e = out[size_t(i)].entry;
     e.region = uint16_t(region);
     for (int k = 0; k < kTerms; ++k) e.anchor[k] = 0, e.weight[k] = 0;
-    for (size_t k = 0; k < n && total > 0; ++k) {
+    for (size_t k = 0; k < kept && total > 0; ++k) {
       e.anchor[k] = uint16_t(order[k].second);
-      e.weight[k] = uint16_t(std::lround(-order[k].first / total * 65535.0));
+      e.weight[k] = uint16_t(std::lround((-order[k].first - floor) / total * 65535.0));
     }
   }
   return out;
