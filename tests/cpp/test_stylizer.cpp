@@ -283,7 +283,8 @@ TEST(Stylizer, SetupReportsProgressAndCancels) {
     }
   for (const auto& [stage, after] : stops) {
     for (bool fail : {false, true}) {
-      const Progress stop = [&, after = after](double f, const std::string& now) -> bool {
+      const Progress stop = [&, stage = stage, after = after](double f,
+                                                              const std::string& now) -> bool {
         if (now != stage || f <= after) return true;
         if (fail) throw std::logic_error("from the callback");
         return false;
