@@ -16,11 +16,6 @@ const ProgressStage& ProgressStage::silent() {
   return stage;
 }
 
-ProgressStage ProgressStage::part(double b, double e, std::string stage) const {
-  return ProgressStage(progress_, begin_ + (end_ - begin_) * b, begin_ + (end_ - begin_) * e,
-                       std::move(stage));
-}
-
 bool ParallelProgress::step() {
   done_.fetch_add(1, std::memory_order_relaxed);
   return poll();

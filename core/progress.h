@@ -26,8 +26,6 @@ class ProgressStage {
       : progress_(progress), begin_(begin), end_(end), stage_(std::move(stage)) {}
   // Reports `within` (0..1) of this stage; throws Cancelled if the caller says stop.
   void report(double within) const;
-  // A part [b, e] of this stage (fractions of it), with its own name.
-  ProgressStage part(double b, double e, std::string stage) const;
   bool active() const { return bool(progress_); }
   static const ProgressStage& silent();  // reports nowhere, never stops
 

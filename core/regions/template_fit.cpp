@@ -304,7 +304,7 @@ struct NonrigidFit {
 // Embedded deformation fit (Li et al. 2009): point-to-plane + point-to-point data terms over
 // pruned closest points, user landmarks, and E_rot / E_reg halved at each step.
 NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTemplate& tpl,
-                         const TemplateFitOptions& options, const Progress& progress) {
+                         const TemplateFitOptions& options, const ProgressStage& progress) {
   const double H = tpl.head_height;
   DeformationGraph graph(tpl.V, kNodeSpacing * H);
   std::vector<DeformationGraph::Binding> bindings(size_t(tpl.V.rows()));
@@ -346,8 +346,7 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
     reg.smoothness = std::max(0.2, 50.0 * std::pow(0.5, it));
     reg.rotation = std::max(1.0, 50.0 * std::pow(0.5, it));
     graph.fit(targets, reg, kStepsPerIteration);
-    if (progress && !progress(0.2 + 0.65 * double(it + 1) / n, "fitting the template"))
-      throw Cancelled();
+    progress.report(double(it + 1) / n);
   }
   out.X = deformed();
   out.coverage = coverage(match(scan, S, out.X, vertex_normals(out.X, tpl.F), kInlier * H), on_face,
@@ -580,29 +579,30 @@ TemplateFitResult fit_face_template(const MatrixX3d& V, const MatrixX3i& F,
   check_arrays(V, F);
   check_landmark_names(options.landmarks);
   axes_rotation(options.up, options.forward);  // checks the axes before any work
-  auto report = [&](double fraction, const char* stage) {
-    if (progress && !progress(fraction, stage)) throw Cancelled();
-  };
+  const ProgressStage aligning(progress, 0.0, 0.2, "aligning the template");
+  const ProgressStage fitting(progress, 0.2, 0.85, "fitting the template");
+  const ProgressStage labelling(progress, 0.85, 0.95, "labelling the planes");
+  const ProgressStage finding(progress, 0.95, 1.0, "finding the landmarks");
   const FaceTemplate& tpl = face_template();
-  report(0.0, "aligning the template");
+  aligning.report(0);
   const Scan scan(V, F, topo);
   const Alignment aligned = align(scan, tpl, options);
-  report(0.2, "fitting the template");
-  const NonrigidFit fit = fit_nonrigid(scan, aligned.S, tpl, options, progress);
-  report(0.85, "labelling the planes");
+  fitting.report(0);
+  const NonrigidFit fit = fit_nonrigid(scan, aligned.S, tpl, options, fitting);
+  labelling.report(0);
   const SurfaceIndex fitted(fit.X, tpl.F);
   TemplateFitResult out;
   out.labels = transfer_labels(scan, aligned.S, tpl, fit.X, fitted);
   clean_labels(out.labels, topo, face_geometry(V, F).area);
   out.region_names = tpl.planes;
-  report(0.95, "finding the landmarks");
+  finding.report(0);
   out.landmarks = transfer_landmarks(scan, aligned.S, fit, options);
   out.fit = measure_fit(scan, aligned.S, tpl, out.labels, fitted, aligned.coverage, fit);
   out.fitted_template.resize(fit.X.rows(), 3);
   for (Eigen::Index v = 0; v < fit.X.rows(); ++v)
     out.fitted_template.row(v) = aligned.S.to_scan(fit.X.row(v));
   out.template_faces = tpl.F;
-  report(1.0, "done");
+  finding.report(1);
   return out;
 }
 

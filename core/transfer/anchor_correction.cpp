@@ -66,9 +66,13 @@ std::vector<AnchorCorrection::Row> AnchorCorrection::sparse_rows(const Eigen::Ma
     const size_t kept = std::min<size_t>(order.size(), kTerms);
     const size_t sorted = std::min<size_t>(order.size(), kTerms + 1);
     std::partial_sort(order.begin(), order.begin() + long(sorted), order.end());
-    const double floor = sorted > kept ? -order[kept].first : 0.0;
+    double floor = sorted > kept ? -order[kept].first : 0.0;
     double total = 0;
     for (size_t k = 0; k < kept; ++k) total += -order[k].first - floor;
+    if (!(total > 0)) {  // five equal weights: nothing to tell them apart, keep the plain four
+      floor = 0;
+      for (size_t k = 0; k < kept; ++k) total += -order[k].first;
+    }
     Entry& e = out[size_t(i)].entry;
     e.region = uint16_t(region);
     for (int k = 0; k < kTerms; ++k) e.anchor[k] = 0, e.weight[k] = 0;

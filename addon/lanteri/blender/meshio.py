@@ -154,8 +154,10 @@ def write_landmarks(obj, landmarks):
     known = _stored_landmarks(obj) or {}
     for name, vertex in landmarks.items():
         group_name = LANDMARK_GROUP_PREFIX + name
-        fresh = obj.vertex_groups.get(group_name) is None
-        group = obj.vertex_groups.get(group_name) or obj.vertex_groups.new(name=group_name)
+        group = obj.vertex_groups.get(group_name)
+        fresh = group is None
+        if fresh:
+            group = obj.vertex_groups.new(name=group_name)
         group.add([int(vertex)], 1.0, "REPLACE")
         if fresh or known.get(name, -1) > int(vertex):  # else an earlier vertex stays the first
             known[name] = int(vertex)
