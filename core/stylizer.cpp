@@ -359,7 +359,7 @@ void Stylizer::refresh_transforms() {
   transforms_[size_t(K)] = Affine{};
 }
 
-Eigen::Vector3d Stylizer::blended(int v) const {
+Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
   constexpr int S = BlendWeights::kSlots;
   const uint16_t* reg = blend_weights_.region.data() + size_t(v) * S;
   const float* wt = blend_weights_.weight.data() + size_t(v) * S;
@@ -370,33 +370,54 @@ Eigen::Vector3d Stylizer::blended(int v) const {
     if (wt[s] == 0.0f) continue;
     const int r = reg[s];
     y += double(wt[s]) * transforms_[size_t(r)](x);
-    if (r < K && unfold_scale_[size_t(r)] > 0)
+    if (corrected && r < K && unfold_scale_[size_t(r)] > 0)
       correction_->add(v, r, residuals_[size_t(r)].data(), double(wt[s]) * unfold_scale_[size_t(r)],
                        y);
   }
   return y;
 }
 
-void Stylizer::blend() {
-  const int nV = int(V_.rows());
-#pragma omp parallel for schedule(static)
-  for (int v = 0; v < nV; ++v) out_.row(v) = blended(v).cast<float>();
+bool Stylizer::touches(int v, const std::vector<char>& regions) const {
+  const size_t at = size_t(v) * BlendWeights::kSlots;
+  for (int s = 0; s < BlendWeights::kSlots; ++s) {
+    const int r = blend_weights_.region[at + size_t(s)];
+    if (blend_weights_.weight[at + size_t(s)] > 0 && r < int(regions.size()) && regions[size_t(r)])
+      return true;
+  }
+  return false;
 }
 
-bool Stylizer::unfold() {
+void Stylizer::blend(const std::vector<char>* only) {
+  const int nV = int(V_.rows());
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < nV; ++v)
+    if (!only || touches(v, *only)) out_.row(v) = blended(v).cast<float>();
+}
+
+bool Stylizer::folds(int f, bool corrected) const {
+  const int a = faces_(f, 0), b = faces_(f, 1), c = faces_(f, 2);
+  const Eigen::Vector3f n0 = (V_.row(b) - V_.row(a)).cross(V_.row(c) - V_.row(a));
+  if (corrected) {
+    const Eigen::Vector3f n1 = (out_.row(b) - out_.row(a)).cross(out_.row(c) - out_.row(a));
+    return n0.dot(n1) < 0;
+  }
+  const Eigen::Vector3f pa = blended(a, false).cast<float>();
+  const Eigen::Vector3f n1 =
+      (blended(b, false).cast<float>() - pa).cross(blended(c, false).cast<float>() - pa);
+  return n0.dot(n1) < 0;
+}
+
+std::vector<char> Stylizer::unfold() {
   // The anchor correction follows the coarse solution where it bends a region; where the coarse
   // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. The regions that
-  // own a folded triangle take half their correction (a quarter, then none) and the blend is
-  // redone: a whole region's correction scales, so the output stays smooth.
+  // own a folded triangle take half their correction (a quarter, then none): a whole region's
+  // correction scales, so the output stays smooth. A triangle the blend of the region transforms
+  // folds by itself is not the correction's doing, and scaling it would not mend it.
   const int nF = int(faces_.rows());
   std::vector<char> hit(unfold_scale_.size(), 0);
-  bool any = false;
 #pragma omp parallel for schedule(static)
   for (int f = 0; f < nF; ++f) {
-    const int a = faces_(f, 0), b = faces_(f, 1), c = faces_(f, 2);
-    const Eigen::Vector3f n0 = (V_.row(b) - V_.row(a)).cross(V_.row(c) - V_.row(a));
-    const Eigen::Vector3f n1 = (out_.row(b) - out_.row(a)).cross(out_.row(c) - out_.row(a));
-    if (n0.dot(n1) >= 0) continue;
+    if (!folds(f, true) || folds(f, false)) continue;
     for (int k = 0; k < 3; ++k) {
       const size_t at = size_t(faces_(f, k)) * BlendWeights::kSlots;
       for (int sl = 0; sl < BlendWeights::kSlots; ++sl) {
@@ -408,12 +429,39 @@ bool Stylizer::unfold() {
       }
     }
   }
-  for (size_t r = 0; r < hit.size(); ++r)
-    if (hit[r] && unfold_scale_[r] > 0) {
-      unfold_scale_[r] = unfold_scale_[r] > 0.3 ? unfold_scale_[r] * 0.5 : 0.0;
-      any = true;
+  bool any = false;
+  for (size_t r = 0; r < hit.size(); ++r) {
+    hit[r] = hit[r] && unfold_scale_[r] > 0;
+    if (hit[r]) unfold_scale_[r] = unfold_scale_[r] > 0.3 ? unfold_scale_[r] * 0.5 : 0.0;
+    any = any || hit[r];
+  }
+  if (!any) hit.clear();
+  return hit;
+}
+
+void Stylizer::settle_correction() {
+  // Scale down the folding regions' correction and redo only their vertices, until nothing
+  // folds; then, as the Lanteri constraints see the scaled correction, re-solve (warm) once and
+  // check again.
+  constexpr int kPasses = 6, kSolves = 2;
+  for (int round = 0; round < kSolves; ++round) {
+    bool scaled = false;
+    while (timings_.unfold_passes < kPasses) {
+      const std::vector<char> hit = unfold();
+      if (hit.empty()) break;
+      ++timings_.unfold_passes;
+      blend(&hit);
+      scaled = true;
     }
-  return any;
+    if (!scaled || !params_.coarse.lanteri || !solver_->has_lanteri_constraints()) return;
+    solver_->set_correction_scale(unfold_scale_);
+    const int iterations = last_solved_ ? last_solve_.iterations : 0;
+    last_solve_ = solver_->solve();
+    last_solve_.iterations += iterations;
+    last_solved_ = true;
+    refresh_transforms();
+    blend();
+  }
 }
 
 const MatrixX3f& Stylizer::update() {
@@ -465,20 +513,7 @@ const MatrixX3f& Stylizer::update() {
   if (changed) {
     auto t0 = Clock::now();
     blend();
-    // Where the correction folds triangles, scale it down region by region; the Lanteri
-    // constraints see the scaled correction, so re-solve (warm) when they are on.
-    for (int pass = 0; pass < 6 && unfold(); ++pass) {
-      ++timings_.unfold_passes;
-      if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) {
-        solver_->set_correction_scale(unfold_scale_);
-        const int iterations = last_solved_ ? last_solve_.iterations : 0;
-        last_solve_ = solver_->solve();
-        last_solve_.iterations += iterations;
-        last_solved_ = true;
-        refresh_transforms();
-      }
-      blend();
-    }
+    settle_correction();
     timings_.blend = since(t0);
   }
   timings_.total = since(t_start);

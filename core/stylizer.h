@@ -22,7 +22,7 @@ using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
-  int unfold_passes = 0;  // blends redone with a region's correction scaled down (Stylizer::unfold)
+  int unfold_passes = 0;  // times the folding regions' correction was scaled down (Stylizer::unfold)
 };
 
 class Stylizer {
@@ -79,10 +79,13 @@ class Stylizer {
   bool fits(const BorderLook& b) const;       // the border exists for each value it sets
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
-  void blend();
-  // v's output: the blend of T_r plus the anchor correction (times unfold_scale_).
-  Eigen::Vector3d blended(int v) const;
-  bool unfold();                      // scales down the correction of regions with folded triangles
+  void blend(const std::vector<char>* only = nullptr);  // only: the vertices these regions reach
+  // v's output: the blend of T_r plus (if corrected) the anchor correction times unfold_scale_.
+  Eigen::Vector3d blended(int v, bool corrected = true) const;
+  bool touches(int v, const std::vector<char>& regions) const;  // a blend weight in one of them
+  bool folds(int f, bool corrected) const;  // faces_ row f turned over by the output (or blend)
+  std::vector<char> unfold();  // scales down the folding regions' correction; returns them
+  void settle_correction();    // unfold passes, then a re-solve for the Lanteri constraints
   std::vector<double> unfold_scale_;  // per region, this update
 
   MatrixX3f V_;  // input positions (float, like the output)
