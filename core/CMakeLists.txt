@@ -49,3 +49,6 @@ target_link_libraries(lanteri_core
   PRIVATE OpenMeshCore CGAL::CGAL nlohmann_json::nlohmann_json)
 target_compile_options(lanteri_core PRIVATE -Wall -Wextra)
 target_compile_definitions(lanteri_core PUBLIC _USE_MATH_DEFINES)
+# Calls inside the core go straight to their target (no PLT through the extension module): the
+# per-vertex and per-face loops of an update call small functions millions of times.
+set_target_properties(lanteri_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

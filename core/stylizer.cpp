@@ -389,9 +389,13 @@ bool Stylizer::touches(int v, const std::vector<char>& regions) const {
 
 void Stylizer::blend(const std::vector<char>* only) {
   const int nV = int(V_.rows());
+  if (only) moved_.assign(size_t(nV), 0);
 #pragma omp parallel for schedule(static)
-  for (int v = 0; v < nV; ++v)
-    if (!only || touches(v, *only)) out_.row(v) = blended(v).cast<float>();
+  for (int v = 0; v < nV; ++v) {
+    if (only && !touches(v, *only)) continue;
+    out_.row(v) = blended(v).cast<float>();
+    if (only) moved_[size_t(v)] = 1;
+  }
 }
 
 bool Stylizer::folds(int f, bool corrected) const {
@@ -407,16 +411,20 @@ bool Stylizer::folds(int f, bool corrected) const {
   return n0.dot(n1) < 0;
 }
 
-std::vector<char> Stylizer::unfold() {
+std::vector<char> Stylizer::unfold(bool moved_only) {
   // The anchor correction follows the coarse solution where it bends a region; where the coarse
   // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. The regions that
   // own a folded triangle take half their correction (a quarter, then none): a whole region's
   // correction scales, so the output stays smooth. A triangle the blend of the region transforms
-  // folds by itself is not the correction's doing, and scaling it would not mend it.
+  // folds by itself is not the correction's doing, and scaling it would not mend it. After a
+  // pass, only the faces it moved can fold: a folded face's regions were all scaled.
   const int nF = int(faces_.rows());
   std::vector<char> hit(unfold_scale_.size(), 0);
 #pragma omp parallel for schedule(static)
   for (int f = 0; f < nF; ++f) {
+    if (moved_only && !moved_[size_t(faces_(f, 0))] && !moved_[size_t(faces_(f, 1))] &&
+        !moved_[size_t(faces_(f, 2))])
+      continue;
     if (!folds(f, true) || folds(f, false)) continue;
     for (int k = 0; k < 3; ++k) {
       const size_t at = size_t(faces_(f, k)) * BlendWeights::kSlots;
@@ -447,7 +455,7 @@ void Stylizer::settle_correction() {
   for (int round = 0; round < kSolves; ++round) {
     bool scaled = false;
     while (timings_.unfold_passes < kPasses) {
-      const std::vector<char> hit = unfold();
+      const std::vector<char> hit = unfold(scaled);
       if (hit.empty()) break;
       ++timings_.unfold_passes;
       blend(&hit);
@@ -573,7 +581,7 @@ size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
   return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() +
          size_t(faces_.size()) * 4 + field_.size() * 4 + blend_weights_.region.size() * 2 +
-         blend_weights_.weight.size() * 4 + nV * 12 /*out*/ + nV * 12 /*V as float*/;
+         blend_weights_.weight.size() * 4 + nV * 12 /*out*/ + nV * 12 /*V as float*/ + nV /*moved*/;
 }
 
 MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,

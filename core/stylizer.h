@@ -84,9 +84,12 @@ class Stylizer {
   Eigen::Vector3d blended(int v, bool corrected = true) const;
   bool touches(int v, const std::vector<char>& regions) const;  // a blend weight in one of them
   bool folds(int f, bool corrected) const;  // faces_ row f turned over by the output (or blend)
-  std::vector<char> unfold();  // scales down the folding regions' correction; returns them
+  // Scales down the folding regions' correction and returns them (moved_only: only faces with a
+  // vertex the last incremental blend moved are checked).
+  std::vector<char> unfold(bool moved_only);
   void settle_correction();    // unfold passes, then a re-solve for the Lanteri constraints
   std::vector<double> unfold_scale_;  // per region, this update
+  std::vector<char> moved_;           // per vertex: redone by the last incremental blend
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
