@@ -402,10 +402,11 @@ SolveReport CoarseSolver::run(bool rest) {
     options.linear_solver_type = ceres::CGNR;
     options.preconditioner_type = ceres::JACOBI;
     options.eta = 1e-4;
-    // An inexact step is enough for LM from a warm start: 30 CG iterations instead of Ceres' 500
-    // take a third off a 30k head's update (27 -> 18 ms CPU) with the same LM iterations, and the
-    // output moves by 4.5e-5 of the bounding-box diagonal (the CGNR tolerance above).
-    options.max_linear_solver_iterations = 30;
+    // An inexact step is enough for LM from a warm start: 15 CG iterations (Ceres' default is
+    // 500) take a 30k head's update from 7.7 to 5.6 ms and a planarization change from 48-58 to
+    // 32-39 ms; the warm result stays within 3.7e-4 of the bounding-box diagonal of a cold solve
+    // (2.7e-4 with 30 iterations), and the look figures (bench_look) at chord 0.2 are unchanged.
+    options.max_linear_solver_iterations = 15;
   }
   options.max_num_iterations = 200;
   // Converge on the cost alone: the gradient and step tolerances are absolute in the mesh's units,
