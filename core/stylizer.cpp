@@ -68,10 +68,22 @@ void check_landmarks_apart(const std::vector<LanteriMeasure>& measures,
                        "one out");
 }
 
-// The faces whose corners are all at least 1 degree: needles (a scan's noisy centroid splits) flip
-// under any smooth deformation, so unfold() watches only the others.
-MatrixX3i well_shaped_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
+// The faces unfold() watches: their corners are all at least 1 degree, and they face the way the
+// surface does (within kMaxTilt of the mean normal at their corners). Needles (a scan's noisy
+// centroid splits) and noise standing across the surface flip under any smooth deformation that
+// shears them, whatever the correction does, and scaling a region's correction for them costs
+// the region its bend: on a 375k scan with noise, the flips' median tilt was 76 degrees.
+MatrixX3i watched_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
+  constexpr double kMaxTilt = 60.0;  // degrees
   const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);
+  const double min_facing = std::cos(kMaxTilt * M_PI / 180.0);
+  MatrixX3d area_normal(F.rows(), 3);
+  MatrixX3d vertex_normal = MatrixX3d::Zero(V.rows(), 3);
+  for (int f = 0; f < int(F.rows()); ++f) {
+    area_normal.row(f) =
+        (V.row(F(f, 1)) - V.row(F(f, 0))).cross(V.row(F(f, 2)) - V.row(F(f, 0)));
+    for (int k = 0; k < 3; ++k) vertex_normal.row(F(f, k)) += area_normal.row(f);
+  }
   std::vector<int> keep;
   for (int f = 0; f < int(F.rows()); ++f) {
     bool ok = true;
@@ -82,6 +94,10 @@ MatrixX3i well_shaped_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3
       const double c = n > 0 ? a.dot(b) / n : 1.0;
       ok = c < max_cos && c > min_cos;
     }
+    Vec3 surface = Vec3::Zero();
+    for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k)).normalized();
+    const Vec3 n = area_normal.row(f);
+    ok = ok && n.dot(surface) >= min_facing * n.norm() * surface.norm();
     if (ok) keep.push_back(f);
   }
   MatrixX3i out(Eigen::Index(keep.size()), 3);
@@ -215,7 +231,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
         landmark_faces.row(k) = F_.row(l.face);
         l.face = int(k++);
       }
-    faces_ = well_shaped_faces(V, F_);  // for unfold()
+    faces_ = watched_faces(V, F_);  // for unfold()
     F_ = landmark_faces.topRows(k);
   }
   // Positions in float: the output is float32, so double input adds nothing to it.

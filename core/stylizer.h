@@ -94,7 +94,7 @@ class Stylizer {
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
   MatrixX3i F_;      // all faces during set-up; afterwards only those landmarks sit on
-  MatrixX3i faces_;  // all faces, kept for unfold()
+  MatrixX3i faces_;  // the faces unfold() watches (watched_faces)
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
   std::unique_ptr<SkinningPyramid> pyramid_;

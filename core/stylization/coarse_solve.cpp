@@ -27,24 +27,27 @@ double fold_guard(const Abstraction& abs, int i, int j) {
 
 // A sliver region (a thin strip, a nostril's inside) has a plane its anchors barely fix: the
 // dihedral term spins it and folds the dense mesh around it, and so does a speck of a region (an
-// ear's fold). Its pair weights fade with its compactness 4 pi A / P^2 (1 for a disc) below 0.2
-// and with its area below a fifth of the mean region's.
+// ear's fold). Its pair weights fade with its compactness 4 pi A / P^2 (1 for a disc) below 0.6
+// and with its area below a fifth of the mean region's. P is the perimeter of its coarse loop (the
+// chords between its anchors): the dense border zig-zags along triangle edges and noise, so its
+// length grows with the resolution (1.5x the chords at 30k vertices, 2.3x at 375k), and a guard on
+// it faded a 375k scan's regions, and their anchor correction, that the same scan at 30k kept.
 }  // namespace
 
 std::vector<double> sliver_guard(const Abstraction& abs) {
+  constexpr double kCompact = 0.6;
   const auto& g = abs.graph;
-  std::vector<double> perimeter(size_t(g.region_count), 0.0), guard(size_t(g.region_count), 1.0);
-  for (const auto& b : g.borders) {
-    perimeter[size_t(b.region)] += b.length;
-    if (b.other >= 0) perimeter[size_t(b.other)] += b.length;
-  }
+  std::vector<double> guard(size_t(g.region_count), 1.0);
   double mean_area = 0;
   for (double a : g.region_area) mean_area += a;
   mean_area /= double(std::max<size_t>(1, g.region_area.size()));
   for (size_t r = 0; r < guard.size(); ++r) {
-    if (perimeter[r] > 0)
-      guard[r] =
-          std::clamp(4.0 * M_PI * g.region_area[r] / (perimeter[r] * perimeter[r]) / 0.2, 0.0, 1.0);
+    double perimeter = 0;
+    for (const auto& e : abs.region_loop_edges[r])
+      perimeter += (abs.anchor_position.row(e[0]) - abs.anchor_position.row(e[1])).norm();
+    if (perimeter > 0)
+      guard[r] = std::clamp(4.0 * M_PI * g.region_area[r] / (perimeter * perimeter) / kCompact,
+                            0.0, 1.0);
     if (mean_area > 0) guard[r] *= std::clamp(g.region_area[r] / (0.2 * mean_area), 0.0, 1.0);
   }
   return guard;
