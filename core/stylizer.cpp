@@ -73,7 +73,7 @@ void check_landmarks_apart(const std::vector<LanteriMeasure>& measures,
 // centroid splits) and noise standing across the surface flip under any smooth deformation that
 // shears them, whatever the correction does, and scaling a region's correction for them costs
 // the region its bend: on a 375k scan with noise, the flips' median tilt was 76 degrees.
-MatrixX3i watched_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
+std::vector<WatchedFace> watched_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
   constexpr double kMaxTilt = 60.0;  // degrees
   const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);
   const double min_facing = std::cos(kMaxTilt * M_PI / 180.0);
@@ -84,7 +84,7 @@ MatrixX3i watched_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F
         (V.row(F(f, 1)) - V.row(F(f, 0))).cross(V.row(F(f, 2)) - V.row(F(f, 0)));
     for (int k = 0; k < 3; ++k) vertex_normal.row(F(f, k)) += area_normal.row(f);
   }
-  std::vector<int> keep;
+  std::vector<WatchedFace> out;
   for (int f = 0; f < int(F.rows()); ++f) {
     bool ok = true;
     for (int k = 0; k < 3 && ok; ++k) {
@@ -98,10 +98,8 @@ MatrixX3i watched_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F
     for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k)).normalized();
     const Vec3 n = area_normal.row(f);
     ok = ok && n.dot(surface) >= min_facing * n.norm() * surface.norm();
-    if (ok) keep.push_back(f);
+    if (ok) out.push_back({{F(f, 0), F(f, 1), F(f, 2)}, n.normalized().cast<float>()});
   }
-  MatrixX3i out(Eigen::Index(keep.size()), 3);
-  for (size_t i = 0; i < keep.size(); ++i) out.row(Eigen::Index(i)) = F.row(keep[i]);
   return out;
 }
 
@@ -415,8 +413,9 @@ void Stylizer::blend(const std::vector<char>* only) {
 }
 
 bool Stylizer::folds(int f, bool corrected) const {
-  const int a = faces_(f, 0), b = faces_(f, 1), c = faces_(f, 2);
-  const Eigen::Vector3f n0 = (V_.row(b) - V_.row(a)).cross(V_.row(c) - V_.row(a));
+  const WatchedFace& face = faces_[size_t(f)];
+  const int a = face.v[0], b = face.v[1], c = face.v[2];
+  const Eigen::Vector3f& n0 = face.rest_normal;
   if (corrected) {
     const Eigen::Vector3f n1 = (out_.row(b) - out_.row(a)).cross(out_.row(c) - out_.row(a));
     return n0.dot(n1) < 0;
@@ -434,16 +433,16 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
   // correction scales, so the output stays smooth. A triangle the blend of the region transforms
   // folds by itself is not the correction's doing, and scaling it would not mend it. After a
   // pass, only the faces it moved can fold: a folded face's regions were all scaled.
-  const int nF = int(faces_.rows());
+  const int nF = int(faces_.size());
   std::vector<char> hit(unfold_scale_.size(), 0);
 #pragma omp parallel for schedule(static)
   for (int f = 0; f < nF; ++f) {
-    if (moved_only && !moved_[size_t(faces_(f, 0))] && !moved_[size_t(faces_(f, 1))] &&
-        !moved_[size_t(faces_(f, 2))])
+    const auto& v = faces_[size_t(f)].v;
+    if (moved_only && !moved_[size_t(v[0])] && !moved_[size_t(v[1])] && !moved_[size_t(v[2])])
       continue;
     if (!folds(f, true) || folds(f, false)) continue;
     for (int k = 0; k < 3; ++k) {
-      const size_t at = size_t(faces_(f, k)) * BlendWeights::kSlots;
+      const size_t at = size_t(v[k]) * BlendWeights::kSlots;
       for (int sl = 0; sl < BlendWeights::kSlots; ++sl) {
         const int r = blend_weights_.region[at + size_t(sl)];
         if (blend_weights_.weight[at + size_t(sl)] > 0 && r < int(hit.size())) {
@@ -596,7 +595,7 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
 size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
   return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() +
-         size_t(faces_.size()) * 4 + field_.size() * 4 + blend_weights_.region.size() * 2 +
+         faces_.size() * sizeof(WatchedFace) + field_.size() * 4 + blend_weights_.region.size() * 2 +
          blend_weights_.weight.size() * 4 + nV * 12 /*out*/ + nV * 12 /*V as float*/ + nV /*moved*/;
 }
 

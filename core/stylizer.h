@@ -3,6 +3,7 @@
 // geometry-central's pattern: `stylize()` is the one-off call, `Stylizer` caches the set-up.
 #pragma once
 
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -19,6 +20,12 @@
 namespace lanteri {
 
 using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// A face unfold() checks for folds: its corners and its normal on the input (unit length).
+struct WatchedFace {
+  std::array<int, 3> v;
+  Eigen::Vector3f rest_normal;
+};
 
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
@@ -94,7 +101,7 @@ class Stylizer {
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
   MatrixX3i F_;      // all faces during set-up; afterwards only those landmarks sit on
-  MatrixX3i faces_;  // the faces unfold() watches (watched_faces)
+  std::vector<WatchedFace> faces_;  // the faces unfold() watches (watched_faces)
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
   std::unique_ptr<SkinningPyramid> pyramid_;
