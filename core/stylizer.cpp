@@ -73,18 +73,18 @@ void check_landmarks_apart(const std::vector<LanteriMeasure>& measures,
 // centroid splits) and noise standing across the surface flip under any smooth deformation that
 // shears them, whatever the correction does, and scaling a region's correction for them costs
 // the region its bend: on a 375k scan with noise, the flips' median tilt was 76 degrees.
-std::vector<WatchedFace> watched_faces(const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F) {
+std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>& V,
+                                              const MatrixX3i& F) {
   constexpr double kMaxTilt = 60.0;  // degrees
   const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);
   const double min_facing = std::cos(kMaxTilt * M_PI / 180.0);
   MatrixX3d area_normal(F.rows(), 3);
   MatrixX3d vertex_normal = MatrixX3d::Zero(V.rows(), 3);
   for (int f = 0; f < int(F.rows()); ++f) {
-    area_normal.row(f) =
-        (V.row(F(f, 1)) - V.row(F(f, 0))).cross(V.row(F(f, 2)) - V.row(F(f, 0)));
+    area_normal.row(f) = (V.row(F(f, 1)) - V.row(F(f, 0))).cross(V.row(F(f, 2)) - V.row(F(f, 0)));
     for (int k = 0; k < 3; ++k) vertex_normal.row(F(f, k)) += area_normal.row(f);
   }
-  std::vector<WatchedFace> out;
+  std::vector<std::array<int, 3>> out;
   for (int f = 0; f < int(F.rows()); ++f) {
     bool ok = true;
     for (int k = 0; k < 3 && ok; ++k) {
@@ -98,7 +98,7 @@ std::vector<WatchedFace> watched_faces(const Eigen::Ref<const MatrixX3d>& V, con
     for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k)).normalized();
     const Vec3 n = area_normal.row(f);
     ok = ok && n.dot(surface) >= min_facing * n.norm() * surface.norm();
-    if (ok) out.push_back({{F(f, 0), F(f, 1), F(f, 2)}, n.normalized().cast<float>()});
+    if (ok) out.push_back({F(f, 0), F(f, 1), F(f, 2)});
   }
   return out;
 }
@@ -412,51 +412,65 @@ void Stylizer::blend(const std::vector<char>* only) {
   }
 }
 
-bool Stylizer::folds(int f, bool corrected) const {
-  const WatchedFace& face = faces_[size_t(f)];
-  const int a = face.v[0], b = face.v[1], c = face.v[2];
-  const Eigen::Vector3f& n0 = face.rest_normal;
-  if (corrected) {
-    const Eigen::Vector3f n1 = (out_.row(b) - out_.row(a)).cross(out_.row(c) - out_.row(a));
-    return n0.dot(n1) < 0;
+double Stylizer::unfolding_share(int f) const {
+  const auto& v = faces_[size_t(f)];
+  const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
+  auto facing = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
+    return rest.dot((b - a).cross(c - a));
+  };
+  const Eigen::Vector3f a1 = out_.row(v[0]), b1 = out_.row(v[1]), c1 = out_.row(v[2]);
+  if (facing(a1, b1, c1) >= 0) return 1.0;
+  const Eigen::Vector3f a0 = blended(v[0], false).cast<float>();
+  const Eigen::Vector3f b0 = blended(v[1], false).cast<float>();
+  const Eigen::Vector3f c0 = blended(v[2], false).cast<float>();
+  if (facing(a0, b0, c0) < 0) return -1.0;
+  // The face's signed area is quadratic in the share t, positive at 0 and negative at 1: one root
+  // between, found by bisection.
+  double lo = 0.0, hi = 1.0;
+  for (int i = 0; i < 20; ++i) {
+    const float t = float(0.5 * (lo + hi));
+    (facing(a0 + t * (a1 - a0), b0 + t * (b1 - b0), c0 + t * (c1 - c0)) >= 0 ? lo : hi) = t;
   }
-  const Eigen::Vector3f pa = blended(a, false).cast<float>();
-  const Eigen::Vector3f n1 =
-      (blended(b, false).cast<float>() - pa).cross(blended(c, false).cast<float>() - pa);
-  return n0.dot(n1) < 0;
+  return lo;
 }
 
 std::vector<char> Stylizer::unfold(bool moved_only) {
   // The anchor correction follows the coarse solution where it bends a region; where the coarse
-  // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. The regions that
-  // own a folded triangle take half their correction (a quarter, then none): a whole region's
-  // correction scales, so the output stays smooth. A triangle the blend of the region transforms
-  // folds by itself is not the correction's doing, and scaling it would not mend it. After a
-  // pass, only the faces it moved can fold: a folded face's regions were all scaled.
+  // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. Each folded
+  // triangle's output is linear in the correction of its regions, so the share at which it
+  // unfolds is found on that line; its regions take kMargin of the least share of any triangle
+  // they fold (none under kFloor): a whole region's correction scales, so the output stays
+  // smooth. A triangle the blend of the region transforms folds by itself is not the
+  // correction's doing, and scaling it would not mend it. After a pass, only the faces it moved
+  // can fold: a folded face's regions were all scaled.
+  constexpr double kMargin = 0.8, kFloor = 0.05;
   const int nF = int(faces_.size());
-  std::vector<char> hit(unfold_scale_.size(), 0);
+  std::vector<double> share(unfold_scale_.size(), 1.0);
 #pragma omp parallel for schedule(static)
   for (int f = 0; f < nF; ++f) {
-    const auto& v = faces_[size_t(f)].v;
+    const auto& v = faces_[size_t(f)];
     if (moved_only && !moved_[size_t(v[0])] && !moved_[size_t(v[1])] && !moved_[size_t(v[2])])
       continue;
-    if (!folds(f, true) || folds(f, false)) continue;
+    const double t = unfolding_share(f);
+    if (t < 0 || t >= 1) continue;
+#pragma omp critical(lanteri_unfold)
     for (int k = 0; k < 3; ++k) {
       const size_t at = size_t(v[k]) * BlendWeights::kSlots;
       for (int sl = 0; sl < BlendWeights::kSlots; ++sl) {
         const int r = blend_weights_.region[at + size_t(sl)];
-        if (blend_weights_.weight[at + size_t(sl)] > 0 && r < int(hit.size())) {
-#pragma omp atomic write
-          hit[size_t(r)] = 1;
-        }
+        if (blend_weights_.weight[at + size_t(sl)] > 0 && r < int(share.size()))
+          share[size_t(r)] = std::min(share[size_t(r)], t);
       }
     }
   }
+  std::vector<char> hit(unfold_scale_.size(), 0);
   bool any = false;
   for (size_t r = 0; r < hit.size(); ++r) {
-    hit[r] = hit[r] && unfold_scale_[r] > 0;
-    if (hit[r]) unfold_scale_[r] = unfold_scale_[r] > 0.3 ? unfold_scale_[r] * 0.5 : 0.0;
-    any = any || hit[r];
+    hit[r] = share[r] < 1.0 && unfold_scale_[r] > 0;
+    if (!hit[r]) continue;
+    const double scaled = unfold_scale_[r] * kMargin * share[r];
+    unfold_scale_[r] = scaled < kFloor ? 0.0 : scaled;
+    any = true;
   }
   if (!any) hit.clear();
   return hit;
@@ -594,9 +608,9 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
 
 size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
-  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() +
-         faces_.size() * sizeof(WatchedFace) + field_.size() * 4 + blend_weights_.region.size() * 2 +
-         blend_weights_.weight.size() * 4 + nV * 12 /*out*/ + nV * 12 /*V as float*/ + nV /*moved*/;
+  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + faces_.size() * 12 +
+         field_.size() * 4 + blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 +
+         nV * 12 /*out*/ + nV * 12 /*V as float*/ + nV /*moved*/;
 }
 
 MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,

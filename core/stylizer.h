@@ -21,15 +21,10 @@ namespace lanteri {
 
 using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
-// A face unfold() checks for folds: its corners and its normal on the input (unit length).
-struct WatchedFace {
-  std::array<int, 3> v;
-  Eigen::Vector3f rest_normal;
-};
-
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
-  int unfold_passes = 0;  // times the folding regions' correction was scaled down (Stylizer::unfold)
+  int unfold_passes =
+      0;  // times the folding regions' correction was scaled down (Stylizer::unfold)
 };
 
 class Stylizer {
@@ -90,18 +85,20 @@ class Stylizer {
   // v's output: the blend of T_r plus (if corrected) the anchor correction times unfold_scale_.
   Eigen::Vector3d blended(int v, bool corrected = true) const;
   bool touches(int v, const std::vector<char>& regions) const;  // a blend weight in one of them
-  bool folds(int f, bool corrected) const;  // faces_ row f turned over by the output (or blend)
+  // The share of its current correction at which faces_[f] stops folding: 1 if it does not
+  // fold, -1 if the blend of the region transforms folds it by itself.
+  double unfolding_share(int f) const;
   // Scales down the folding regions' correction and returns them (moved_only: only faces with a
   // vertex the last incremental blend moved are checked).
   std::vector<char> unfold(bool moved_only);
-  void settle_correction();    // unfold passes, then a re-solve for the Lanteri constraints
+  void settle_correction();           // unfold passes, then a re-solve for the Lanteri constraints
   std::vector<double> unfold_scale_;  // per region, this update
   std::vector<char> moved_;           // per vertex: redone by the last incremental blend
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
-  MatrixX3i F_;      // all faces during set-up; afterwards only those landmarks sit on
-  std::vector<WatchedFace> faces_;  // the faces unfold() watches (watched_faces)
+  MatrixX3i F_;  // all faces during set-up; afterwards only those landmarks sit on
+  std::vector<std::array<int, 3>> faces_;  // the faces unfold() watches (watched_faces)
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
   std::unique_ptr<SkinningPyramid> pyramid_;

@@ -46,8 +46,8 @@ std::vector<double> sliver_guard(const Abstraction& abs) {
     for (const auto& e : abs.region_loop_edges[r])
       perimeter += (abs.anchor_position.row(e[0]) - abs.anchor_position.row(e[1])).norm();
     if (perimeter > 0)
-      guard[r] = std::clamp(4.0 * M_PI * g.region_area[r] / (perimeter * perimeter) / kCompact,
-                            0.0, 1.0);
+      guard[r] =
+          std::clamp(4.0 * M_PI * g.region_area[r] / (perimeter * perimeter) / kCompact, 0.0, 1.0);
     if (mean_area > 0) guard[r] *= std::clamp(g.region_area[r] / (0.2 * mean_area), 0.0, 1.0);
   }
   return guard;

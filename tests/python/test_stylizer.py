@@ -8,7 +8,8 @@ import time
 
 import numpy as np
 import pytest
-from conftest import face_normals, region_plane_angles
+import meshgen
+from conftest import face_normals, region_plane_angles, shared_or_skip
 
 import lanteri
 
@@ -372,3 +373,51 @@ def test_cancelling_from_another_thread_stops_the_setup_soon():
     worker.join(timeout=60)
     assert "ended" in outcome, "the set-up was not cancelled"
     assert outcome["ended"] - asked < 0.5 * full, (outcome["ended"] - asked, full)
+
+
+def dense_plane_opening(V, P, F, labels, pairs) -> float:
+    """Mean |change| (degrees) of the angle between adjacent regions' planes refitted on the
+    dense mesh (area-weighted normals), from V to P."""
+    def angles(X):
+        n = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+        K = labels.max() + 1
+        sums = np.zeros((K, 3))
+        np.add.at(sums, labels[labels >= 0], n[labels >= 0])
+        sums /= np.linalg.norm(sums, axis=1, keepdims=True)
+        cos = np.clip(np.sum(sums[pairs[:, 0]] * sums[pairs[:, 1]], axis=1), -1, 1)
+        return np.degrees(np.arccos(cos))
+    return float(np.mean(np.abs(angles(P.astype(np.float64)) - angles(V))))
+
+
+def test_the_exaggeration_reads_the_same_at_a_finer_resolution():
+    # One head at 30k and 120k vertices: the sliver guard once measured the dense border, whose
+    # length grows with the resolution, and a finer scan came out 0.67x as exaggerated.
+    openings = []
+    for n in (30000, 120000):
+        V, F, lm = shared_or_skip(meshgen.head_scan, n, seed=0)
+        labels = np.asarray(lanteri.segment_vsa(V, F, regions=24))
+        s = lanteri.Stylizer(V, F, labels, lm)
+        s.set_params(exaggeration=1.0)
+        P = s.update()
+        openings.append(dense_plane_opening(V, P, F, labels, s.abstraction.adjacency[:, :2]))
+    assert 0.75 < openings[1] / openings[0] < 1.33, openings
+
+
+def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
+    V, F, lm = head_scan
+    labels = np.asarray(lanteri.segment_vsa(V, F, regions=24))
+    s = lanteri.Stylizer(V, F, labels, lm)
+    s.set_params(exaggeration=2.3)
+    P = s.update().astype(np.float64)
+    # The unfold passes take from a folding region only the share of its correction that unfolds
+    # it, so the output at the anchors still follows the coarse solution.
+    anchors = np.asarray(s.abstraction.anchors)
+    coarse = np.asarray(s.anchors_current) - V[anchors]
+    moved = np.linalg.norm(coarse, axis=1)
+    big = moved >= 0.1 * moved.max()
+    error = np.linalg.norm(P[anchors] - V[anchors] - coarse, axis=1)[big] / moved[big]
+    # Regression figures on this head (seed 3): median 0.33, 8 well-shaped triangles flipped (the
+    # blend's own folds and noise standing across the surface; README, "The look, measured").
+    assert np.median(error) < 0.4, np.median(error)
+    flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
+    assert flipped[min_angles(V, F) >= 5.0].sum() <= 10
