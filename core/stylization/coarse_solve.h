@@ -34,8 +34,8 @@ struct CoarseWeights {
 // value lambda_d, gain * lambda_d / (1 - lambda_d / limit). The solve's response is linear in
 // the weight, while the paper's Figure 7 reads lambda_d = 1 as a pleasing amount and 2.3 as
 // "pushed too far": the curve makes 1 open adjacent planes by ~2 degrees on a head and 2.3 by
-// ~6.5 (measured by bench/bench_look.py), and stays finite up to the slider's end (3).
-constexpr double kDihedralGain = 3.0;
+// ~5-6 (measured by bench/bench_look.py), and stays finite up to the slider's end (3).
+constexpr double kDihedralGain = 3.15;
 constexpr double kDihedralLimit = 4.5;
 // beta of the dihedral term's stabilizer (coarse_energy.h): a pair's cosine drops by at most
 // 1 / (2 beta).
