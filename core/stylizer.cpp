@@ -85,6 +85,7 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
     for (int k = 0; k < 3; ++k) vertex_normal.row(F(f, k)) += area_normal.row(f);
   }
   std::vector<std::array<int, 3>> out;
+  out.reserve(size_t(F.rows()));
   for (int f = 0; f < int(F.rows()); ++f) {
     bool ok = true;
     for (int k = 0; k < 3 && ok; ++k) {
@@ -100,6 +101,7 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
     ok = ok && n.dot(surface) >= min_facing * n.norm() * surface.norm();
     if (ok) out.push_back({F(f, 0), F(f, 1), F(f, 2)});
   }
+  out.shrink_to_fit();
   return out;
 }
 
