@@ -12,7 +12,9 @@ vertices, cm and mm, chord tolerance 0.1 / 0.2 / 0.4) and each exaggeration lamb
   the dense output (area-weighted normals, paper Eq. 1), against the same on the input;
 - max displacement: largest vertex motion relative to the bounding-box diagonal;
 - Lanteri: the largest relative change of the nine Appendix A measurements;
-- flips: well-shaped triangles (smallest corner >= 5 degrees) whose normal turns by over 90 degrees.
+- flips: well-shaped triangles (smallest corner >= 5 degrees) whose normal turns by over 90 degrees;
+  "facing": those of them that face the way the surface does (within 60 degrees of the mean
+  normal at their corners), the rest being scan noise that stands across the surface.
 
 Transfer (at lambda_d = 2.3): for regions over 2 % of the area, the rotation of the refitted dense
 plane over the coarse plane's rotation (area-weighted mean and minimum), and at the anchors the
@@ -75,6 +77,19 @@ def well_shaped(V, F, min_degrees=5.0):
     return np.min(corners, axis=0) >= min_degrees
 
 
+def facing_the_surface(V, F, max_degrees=60.0):
+    """Faces within max_degrees of the mean of their corners' (area-weighted) vertex normals."""
+    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    vertex = np.zeros_like(V)
+    for k in range(3):
+        np.add.at(vertex, F[:, k], n)
+    vertex /= np.maximum(np.linalg.norm(vertex, axis=1, keepdims=True), 1e-300)
+    surface = vertex[F].sum(axis=1)
+    cos = np.sum(n * surface, axis=1) / np.maximum(
+        np.linalg.norm(n, axis=1) * np.linalg.norm(surface, axis=1), 1e-300)
+    return cos >= np.cos(np.radians(max_degrees))
+
+
 def look_figures(s, V, F, labels, K, P):
     """The calibration figures of one output P."""
     pairs = np.asarray(s.abstraction.adjacency)[:, :2]
@@ -91,6 +106,7 @@ def look_figures(s, V, F, labels, K, P):
         "max_displacement_pct": float(100 * np.linalg.norm(P - V, axis=1).max() / diagonal),
         "lanteri_pct": float(100 * max(changes)) if len(changes) else 0.0,
         "flips": int(np.count_nonzero(flipped)),
+        "flips_facing": int(np.count_nonzero(flipped & facing_the_surface(V, F))),
     }
 
 
@@ -162,7 +178,7 @@ def main() -> int:
         return 0
     results = {}
     print(f"{'head':16} {'anchors':>7} {'lambda_d':>8} {'open deg':>9} {'max disp %':>10} "
-          f"{'Lanteri %':>9} {'flips':>5}")
+          f"{'Lanteri %':>9} {'flips':>5} {'facing':>6}")
     for name, n, scale, tol in heads(args.quick):
         V, F, landmarks = meshgen.head_scan(n, seed=args.seed, scale=scale)
         rows = run_head(name, V, F, landmarks, tol)
@@ -175,6 +191,7 @@ def main() -> int:
                   and r["lanteri_pct"] <= target[2] + 1e-9 and r["flips"] == 0)
             print(f"{name:16} {rows['anchors']:7d} {lam:8.1f} {r['planes_open_deg']:9.2f} "
                   f"{r['max_displacement_pct']:10.2f} {r['lanteri_pct']:9.2f} {r['flips']:5d}"
+                  f" {r['flips_facing']:6d}"
                   f"  {'ok' if ok or lam == 0 and r['max_displacement_pct'] < 1e-4 else 'OUT'}")
         t = rows["transfer"]
         print(f"{'':16} transfer at 2.3: rotation ratio {t['rotation_ratio_mean']:.2f} "
