@@ -68,6 +68,16 @@ void check_landmarks_apart(const std::vector<LanteriMeasure>& measures,
                        "one out");
 }
 
+// Calls fn(r) for each region r < K with a blend weight at vertex v.
+template <typename Fn>
+void for_each_blend_region(const BlendWeights& w, int v, int K, Fn&& fn) {
+  const size_t at = size_t(v) * BlendWeights::kSlots;
+  for (int s = 0; s < BlendWeights::kSlots; ++s) {
+    const int r = w.region[at + size_t(s)];
+    if (w.weight[at + size_t(s)] > 0 && r < K) fn(r);
+  }
+}
+
 // The faces unfold() watches: their corners are all at least 1 degree, and they face the way the
 // surface does (within kMaxTilt of the mean normal at their corners). Needles (a scan's noisy
 // centroid splits) and noise standing across the surface flip under any smooth deformation that
@@ -78,12 +88,8 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
   constexpr double kMaxTilt = 60.0;  // degrees
   const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);
   const double min_facing = std::cos(kMaxTilt * M_PI / 180.0);
-  MatrixX3d area_normal(F.rows(), 3);
-  MatrixX3d vertex_normal = MatrixX3d::Zero(V.rows(), 3);
-  for (int f = 0; f < int(F.rows()); ++f) {
-    area_normal.row(f) = (V.row(F(f, 1)) - V.row(F(f, 0))).cross(V.row(F(f, 2)) - V.row(F(f, 0)));
-    for (int k = 0; k < 3; ++k) vertex_normal.row(F(f, k)) += area_normal.row(f);
-  }
+  const MatrixX3d face_normal = face_geometry(V, F).normal;
+  const MatrixX3d vertex_normal = vertex_normals(V, F);
   std::vector<std::array<int, 3>> out;
   out.reserve(size_t(F.rows()));
   for (int f = 0; f < int(F.rows()); ++f) {
@@ -96,9 +102,8 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
       ok = c < max_cos && c > min_cos;
     }
     Vec3 surface = Vec3::Zero();
-    for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k)).normalized();
-    const Vec3 n = area_normal.row(f);
-    ok = ok && n.dot(surface) >= min_facing * n.norm() * surface.norm();
+    for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k));
+    ok = ok && face_normal.row(f).dot(surface) >= min_facing * surface.norm();
     if (ok) out.push_back({F(f, 0), F(f, 1), F(f, 2)});
   }
   out.shrink_to_fit();
@@ -394,13 +399,10 @@ Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
 }
 
 bool Stylizer::touches(int v, const std::vector<char>& regions) const {
-  const size_t at = size_t(v) * BlendWeights::kSlots;
-  for (int s = 0; s < BlendWeights::kSlots; ++s) {
-    const int r = blend_weights_.region[at + size_t(s)];
-    if (blend_weights_.weight[at + size_t(s)] > 0 && r < int(regions.size()) && regions[size_t(r)])
-      return true;
-  }
-  return false;
+  bool any = false;
+  for_each_blend_region(blend_weights_, v, int(regions.size()),
+                        [&](int r) { any = any || regions[size_t(r)]; });
+  return any;
 }
 
 void Stylizer::blend(const std::vector<char>* only) {
@@ -456,14 +458,9 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
     const double t = unfolding_share(f);
     if (t < 0 || t >= 1) continue;
 #pragma omp critical(lanteri_unfold)
-    for (int k = 0; k < 3; ++k) {
-      const size_t at = size_t(v[k]) * BlendWeights::kSlots;
-      for (int sl = 0; sl < BlendWeights::kSlots; ++sl) {
-        const int r = blend_weights_.region[at + size_t(sl)];
-        if (blend_weights_.weight[at + size_t(sl)] > 0 && r < int(share.size()))
-          share[size_t(r)] = std::min(share[size_t(r)], t);
-      }
-    }
+    for (int k = 0; k < 3; ++k)
+      for_each_blend_region(blend_weights_, v[k], int(share.size()),
+                            [&](int r) { share[size_t(r)] = std::min(share[size_t(r)], t); });
   }
   std::vector<char> hit(unfold_scale_.size(), 0);
   bool any = false;

@@ -236,6 +236,20 @@ int SurfaceTopology::face_across(int f, int k) const {
   return a == f ? b : a;
 }
 
+MatrixX3d vertex_normals(const MatrixX3d& V, const MatrixX3i& F) {
+  MatrixX3d N = MatrixX3d::Zero(V.rows(), 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const Vec3 n = (b - a).cross(c - a);  // area-weighted
+    for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n;
+  }
+  for (Eigen::Index v = 0; v < N.rows(); ++v) {
+    const double l = N.row(v).norm();
+    if (l > 0) N.row(v) /= l;
+  }
+  return N;
+}
+
 FaceGeometry face_geometry(const MatrixX3d& V, const MatrixX3i& F) {
   FaceGeometry g;
   const Eigen::Index nF = F.rows();

@@ -95,6 +95,8 @@ struct FaceGeometry {
   MatrixX3d centroid;    // #F centroids
 };
 FaceGeometry face_geometry(const MatrixX3d& V, const MatrixX3i& F);
+// #V unit normals, each the area-weighted mean of its faces' (zero for an isolated vertex).
+MatrixX3d vertex_normals(const MatrixX3d& V, const MatrixX3i& F);
 
 // Length of the bounding-box diagonal (the scale every relative tolerance refers to).
 double bounding_box_diagonal(const MatrixX3d& V);

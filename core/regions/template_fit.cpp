@@ -44,20 +44,6 @@ struct Similarity {
   }
 };
 
-MatrixX3d vertex_normals(const MatrixX3d& V, const MatrixX3i& F) {
-  MatrixX3d N = MatrixX3d::Zero(V.rows(), 3);
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const Vec3 a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
-    const Vec3 n = (b - a).cross(c - a);  // area-weighted
-    for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n;
-  }
-  for (Eigen::Index v = 0; v < N.rows(); ++v) {
-    const double l = N.row(v).norm();
-    if (l > 0) N.row(v) /= l;
-  }
-  return N;
-}
-
 // The scan as the fit sees it: normals, which vertices lie at (or next to) its open boundary, and
 // a KD-tree of its vertices.
 struct Scan {
