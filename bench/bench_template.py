@@ -2,6 +2,7 @@
 
     PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py            # 8 scans + speed
     PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py --quick    # 4 scans, 100k only
+    PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py --scans 24 # more identities
 
 Scans (tests/python/face_scans.py): random ICT identities, every third with a light expression,
 re-triangulated, 0.3 mm of normal noise, tilted by up to 15 degrees, in mm, cm or m, every other
@@ -77,13 +78,14 @@ def speed_figures(sizes, runs: int) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--scans", type=int, default=8, help="scans in the landmark figures")
     args = ap.parse_args()
     try:
         meshgen.shared_dir()
     except meshgen.SharedDataMissing as error:
         print(f"skipped: {error}")
         return 0
-    landmark_figures(4 if args.quick else 8, 30000)
+    landmark_figures(4 if args.quick else args.scans, 30000)
     speed_figures((100000,) if args.quick else (100000, 400000), 1 if args.quick else 3)
     return 0
 

@@ -41,6 +41,7 @@ void bind_template_fit(py::module_& m) {
       .def_readonly("fitted_template", &TemplateFitResult::fitted_template)
       .def_readonly("template_faces", &TemplateFitResult::template_faces);
 
+  m.attr("TEMPLATE_FIT_ITERATIONS") = TemplateFitOptions().iterations;
   m.def(
       "fit_template",
       [](VRef V_in, FRef F_in, const std::string& up, const std::string& forward,

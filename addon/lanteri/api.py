@@ -100,13 +100,14 @@ AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
 def fit_template(V, F, up: str = "z", forward: str = "-y", landmarks=None, progress=None,
-                 iterations: int = 10) -> FitResult:
+                 iterations: int | None = None) -> FitResult:
     """Segments a head scan into the 32 planes of the head by fitting the face template.
 
     ``up``/``forward``: the scan's axes (Blender's default: the face looks along -Y, Z up), any
     unit. ``landmarks``: {name: [x, y, z]} in scan coordinates; three or more align the template
     from them, and each holds the fit. ``progress(fraction, stage)`` is called as it goes and
-    cancels it (raising ``Cancelled``) by returning False.
+    cancels it (raising ``Cancelled``) by returning False. ``iterations``: non-rigid steps (the
+    core's default when None).
 
     Returns ``labels`` (#F plane per face, -1 outside), ``region_names``, ``landmarks`` (name,
     position, face, barycentric, vertex), ``fit`` (rms, p95, head_height, *_relative, coverage,
@@ -123,6 +124,8 @@ def fit_template(V, F, up: str = "z", forward: str = "-y", landmarks=None, progr
         if p.shape != (3,) or not np.isfinite(p).all():
             raise ValueError(f"landmark {name!r} must be three finite numbers [x, y, z]")
         points[name] = p
+    if iterations is None:
+        iterations = _core.TEMPLATE_FIT_ITERATIONS
     if int(iterations) != iterations or iterations < 1:
         raise ValueError(f"iterations must be a positive whole number, got {iterations!r}")
     return _core.fit_template(_vertices(V), _faces(F), str(up), str(forward), points,

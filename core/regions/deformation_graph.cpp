@@ -218,11 +218,11 @@ void DeformationGraph::fit(const std::vector<Target>& targets, const Regularizat
                              x_[size_t(k)].data(), x_[size_t(j)].data());
   }
   ceres::Solver::Options options;
-  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
-    options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-  else
-    options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  // Conjugate gradients on the normal equations: each fit starts from the last one's transforms,
+  // so a few dozen CG steps reach what a sparse Cholesky factorization (four times slower at
+  // 450 nodes) does; the landmark errors of bench/bench_template.py are the same.
+  options.linear_solver_type = ceres::CGNR;
+  options.max_linear_solver_iterations = kLinearSolverIterations;
   options.max_num_iterations = iterations;
   options.num_threads = 2;
   options.logging_type = ceres::SILENT;

@@ -14,7 +14,8 @@ namespace lanteri {
 
 class DeformationGraph {
  public:
-  static constexpr int kNodesPerPoint = 4;  // k nearest nodes blended at a point
+  static constexpr int kNodesPerPoint = 4;            // k nearest nodes blended at a point
+  static constexpr int kLinearSolverIterations = 50;  // CG steps per Gauss-Newton step
 
   // Which nodes move a point, and how much (weights sum to 1).
   struct Binding {

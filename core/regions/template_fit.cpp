@@ -22,10 +22,18 @@ constexpr double kFitReachFinal = 0.03;
 constexpr double kNodeSpacing = 0.065;  // deformation graph nodes
 constexpr double kLabelReach = 0.06;    // scan faces farther than this from the template: outside
 constexpr double kInlier = 0.03;        // a template point "found" the scan within this
+constexpr double kDataMargin = 0.045;   // the non-rigid fit's data: the face and this much around
 constexpr double kMaxNormalAngleCos = 0.5;  // correspondences within 60 degrees
-constexpr double kMaxBending = 0.08;        // faces bend 3-5% of the head height, the bunny 28%
-constexpr int kFitStride = 2;               // every second template vertex is a data point
-constexpr int kStepsPerIteration = 2;       // Levenberg-Marquardt steps per correspondence update
+// How far a face bends once the best similarity is out: 1-2% of the head height on the test
+// scans, 4% on a sculpted bust (Nefertiti), 7% on the ogre, 11% on the bunny.
+constexpr double kMaxBending = 0.05;
+constexpr int kFitStride = 2;          // every second template vertex is a data point
+constexpr int kStepsPerIteration = 2;  // Levenberg-Marquardt steps per correspondence update
+// Data and regularization weights of the non-rigid fit: point-to-plane with a little
+// point-to-point (more lets the face slide to the nearest scan vertices), E_rot and E_reg from 50
+// halved at each step down to these floors.
+constexpr double kPointWeight = 0.02, kPlaneWeight = 1.0;
+constexpr double kRotationFloor = 0.2, kSmoothnessFloor = 0.2;
 
 // Template frame -> scan frame: y = s R x + t.
 struct Similarity {
@@ -133,6 +141,20 @@ struct RigidSamples {
       on_face.push_back(face[size_t(3 * i)]);
     }
   }
+  // The samples on the face alone.
+  RigidSamples face_only() const {
+    RigidSamples out;
+    out.X.resize(std::count(on_face.begin(), on_face.end(), 1), 3);
+    out.N.resize(out.X.rows(), 3);
+    Eigen::Index k = 0;
+    for (Eigen::Index i = 0; i < X.rows(); ++i)
+      if (on_face[size_t(i)]) out.X.row(k) = X.row(i), out.N.row(k++) = N.row(i);
+    out.on_face.assign(size_t(k), 1);
+    return out;
+  }
+
+ private:
+  RigidSamples() = default;
 };
 
 // Similarity ICP with trimming: Umeyama on the closest 85% of the pruned pairs.
@@ -276,6 +298,10 @@ Alignment align(const Scan& scan, const FaceTemplate& tpl, const TemplateFitOpti
       if (c > best.coverage) best = {S, c};
     }
   best.S = refine_similarity(scan, tpl, N, best.S, 10, kRigidReachFinal * 2, kRigidReachFinal);
+  // Last, on the face alone: the back of the head and the neck, which scans often lack or carry
+  // hair and shoulders on, no longer tilt it.
+  best.S = refine_similarity(scan, tpl, N.face_only(), best.S, 10, kRigidReachFinal * 2,
+                             kRigidReachFinal);
   best.coverage = score(best.S);
   return best;
 }
@@ -284,8 +310,29 @@ struct NonrigidFit {
   MatrixX3d X;                            // fitted template vertices, template frame
   std::map<std::string, Vec3> landmarks;  // fitted template landmarks, template frame
   double coverage = 0;
-  double bending = 0;  // 95th percentile of the face's displacement, over head height
+  double bending = 0;  // 95th percentile of how far the face bent, over head height
 };
+
+// The template vertices whose matches drive the non-rigid fit: the face and a margin around it.
+// The rest of the template (crown, back of the head, neck) is carried along by the graph's
+// regularization: scans lack it or differ there (hair, shoulders, a cut), and fitting it pulls
+// the face: on a scan without the back of the head the chin slid up by 11 mm.
+std::vector<char> face_and_margin(const FaceTemplate& tpl, const std::vector<char>& on_face,
+                                  double margin) {
+  std::vector<int> face;
+  for (int v = 0; v < int(on_face.size()); ++v)
+    if (on_face[size_t(v)]) face.push_back(v);
+  MatrixX3d P(Eigen::Index(face.size()), 3);
+  for (size_t i = 0; i < face.size(); ++i) P.row(Eigen::Index(i)) = tpl.V.row(face[i]);
+  const PointIndex index(P);
+  std::vector<char> out(on_face.size(), 0);
+  for (Eigen::Index v = 0; v < tpl.V.rows(); ++v) {
+    double d2 = 0;
+    index.nearest(tpl.V.row(v), &d2);
+    out[size_t(v)] = d2 < margin * margin;
+  }
+  return out;
+}
 
 // Embedded deformation fit (Li et al. 2009): point-to-plane + point-to-point data terms over
 // pruned closest points, user landmarks, and E_rot / E_reg halved at each step.
@@ -304,6 +351,7 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
     user.push_back(t);
   }
   const auto on_face = face_vertices(tpl);
+  const auto data = face_and_margin(tpl, on_face, kDataMargin * H);
   auto deformed = [&] {
     MatrixX3d X(tpl.V.rows(), 3);
     for (Eigen::Index v = 0; v < X.rows(); ++v) X.row(v) = graph.deform(bindings[size_t(v)]);
@@ -319,29 +367,39 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
     const auto matches = match(scan, S, X, N, reach);
     std::vector<DeformationGraph::Target> targets = user;
     for (const Match& m : matches) {
-      if (m.sample % kFitStride) continue;
+      if (m.sample % kFitStride || !data[size_t(m.sample)]) continue;
       DeformationGraph::Target t;
       t.binding = bindings[size_t(m.sample)];
       t.target = m.target;
       t.normal = m.normal;
-      t.point = 0.1;
-      t.plane = 1.0;
+      t.point = kPointWeight;
+      t.plane = kPlaneWeight;
       targets.push_back(t);
     }
     DeformationGraph::Regularization reg;
-    reg.smoothness = std::max(0.2, 50.0 * std::pow(0.5, it));
-    reg.rotation = std::max(1.0, 50.0 * std::pow(0.5, it));
+    reg.smoothness = std::max(kSmoothnessFloor, 50.0 * std::pow(0.5, it));
+    reg.rotation = std::max(kRotationFloor, 50.0 * std::pow(0.5, it));
     graph.fit(targets, reg, kStepsPerIteration);
     progress.report(double(it + 1) / n);
   }
   out.X = deformed();
   out.coverage = coverage(match(scan, S, out.X, vertex_normals(out.X, tpl.F), kInlier * H), on_face,
                           kInlier * H);
-  // How far the face had to bend from the aligned template (a face bends little).
-  std::vector<double> moved;
-  for (Eigen::Index v = 0; v < out.X.rows(); ++v)
-    if (on_face[size_t(v)]) moved.push_back((out.X.row(v) - tpl.V.row(v)).norm() / H);
-  out.bending = percentile(moved, 0.95);
+  // How far the face had to bend from the aligned template (a face bends little), once the
+  // similarity that best carries the template's face onto the fitted one is taken out.
+  std::vector<int> face;
+  for (int v = 0; v < int(on_face.size()); ++v)
+    if (on_face[size_t(v)]) face.push_back(v);
+  Eigen::Matrix3Xd rest(3, Eigen::Index(face.size())), fitted(3, rest.cols());
+  for (size_t i = 0; i < face.size(); ++i) {
+    rest.col(Eigen::Index(i)) = tpl.V.row(face[i]).transpose();
+    fitted.col(Eigen::Index(i)) = out.X.row(face[i]).transpose();
+  }
+  const Similarity moved = Similarity::from_matrix(Eigen::umeyama(rest, fitted, true));
+  std::vector<double> bent;
+  for (Eigen::Index i = 0; i < rest.cols(); ++i)
+    bent.push_back((fitted.col(i) - moved.to_scan(rest.col(i))).norm() / H);
+  out.bending = percentile(bent, 0.95);
   for (const auto& [name, l] : tpl.landmarks)
     out.landmarks[name] = graph.deform(graph.bind(landmark_position(tpl.V, tpl.F, l)));
   return out;

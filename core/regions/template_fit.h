@@ -20,7 +20,7 @@ struct TemplateFitOptions {
   // User landmarks, scan coordinates: three or more align the template from them, and each one
   // holds the fit to itself.
   std::map<std::string, Vec3> landmarks;
-  int iterations = 10;  // non-rigid steps; the regularization relaxes at each
+  int iterations = 20;  // non-rigid steps; the regularization relaxes at each
 };
 
 // A template landmark found on the scan.

@@ -37,9 +37,9 @@ def test_template_has_its_planes_and_landmarks():
 def test_landmarks_on_a_tilted_scan_in_mm(tilted_mm_scan):
     V, F, landmarks, r = tilted_mm_scan
     errors = face_scans.landmark_errors_mm(r, V, landmarks, "mm")
-    # The issue asks for mean <= 3 mm, max <= 8 mm: bench/bench_template.py reports how close the
-    # fit comes over more scans; this one scan must stay within 3.5 / 8.
-    assert np.mean(list(errors.values())) <= 3.5, errors
+    # The issue asks for mean <= 3 mm, max <= 8 mm (this scan: 2.0 / 3.2); bench/bench_template.py
+    # reports them over more scans.
+    assert np.mean(list(errors.values())) <= 3.0, errors
     assert max(errors.values()) <= 8.0, errors
     assert not r.fit.warnings
     assert 180 < r.fit.head_height < 280  # mm
@@ -73,9 +73,9 @@ def test_labels_agree_between_identities():
     a, b = per_vertex
     on_face = (a >= 0) | (b >= 0)
     agree = area[on_face & (a == b)].sum() / area[on_face].sum()
-    # The issue asks for 90%; the fit reaches 73% on these two (borders move by a few mm between
+    # The issue asks for 90%; the fit reaches 81% on these two (borders move by a few mm between
     # identities), so this guards what there is.
-    assert agree >= 0.70, agree
+    assert agree >= 0.78, agree
 
 
 def test_planes_mirror_on_a_symmetric_head():
