@@ -489,10 +489,15 @@ void Stylizer::settle_correction() {
       blend(&hit);
       scaled = true;
     }
-    if (!scaled || !params_.coarse.lanteri || !solver_->has_lanteri_constraints()) return;
+    if (!scaled || !params_.coarse.lanteri || !solver_->has_lanteri_constraints()) {
+      if (round == 0) scaled_state_.clear();  // nothing folded: no re-solve to start
+      return;
+    }
     solver_->set_correction_scale(unfold_scale_);
+    if (round == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
     const int iterations = last_solved_ ? last_solve_.iterations : 0;
     last_solve_ = solver_->solve();
+    scaled_state_ = solver_->state();
     last_solve_.iterations += iterations;
     last_solved_ = true;
     refresh_transforms();
@@ -516,7 +521,9 @@ const MatrixX3f& Stylizer::update() {
     auto t0 = Clock::now();
     solver_->set_weights(params_.coarse);
     solver_->set_planarization(planarization());
+    if (!whole_state_.empty()) solver_->set_state(whole_state_);
     last_solve_ = solver_->solve();
+    whole_state_ = solver_->state();
     solve_dirty_ = false;
     transforms_dirty_ = true;
     last_solved_ = true;

@@ -94,6 +94,10 @@ class Stylizer {
   void settle_correction();           // unfold passes, then a re-solve for the Lanteri constraints
   std::vector<double> unfold_scale_;  // per region, this update
   std::vector<char> moved_;           // per vertex: redone by the last incremental blend
+  // Warm starts: the last solution with the whole correction (where each update's solve starts
+  // from) and the last one with the scaled correction (where its re-solve starts from). Starting
+  // both from the last result had each update undo the last one's scaling, then redo it.
+  std::vector<double> whole_state_, scaled_state_;
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;

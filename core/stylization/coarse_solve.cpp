@@ -1,8 +1,10 @@
 #include "stylization/coarse_solve.h"
 
+#include <algorithm>
 #include <chrono>
 #include <numeric>
 #include <set>
+#include <stdexcept>
 
 #include "stylization/coarse_jacobians.h"
 
@@ -438,6 +440,11 @@ void CoarseSolver::solve_rest() {
   rest_cosines();
   fit_rest_anchors();
   rest_dirty_ = false;
+}
+
+void CoarseSolver::set_state(const std::vector<double>& x) {
+  if (x.size() != x_.size()) throw std::logic_error("CoarseSolver::set_state: wrong size");
+  std::copy(x.begin(), x.end(), x_.begin());  // the problem's parameter blocks point into x_
 }
 
 SolveReport CoarseSolver::solve() {

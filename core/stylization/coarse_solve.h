@@ -87,6 +87,9 @@ class CoarseSolver {
   SolveReport solve();
   // Value of each term at the current anchors.
   std::map<std::string, double> evaluate_terms();
+  // The solution (anchor positions, flattened), to warm-start a later solve from it.
+  const std::vector<double>& state() const { return x_; }
+  void set_state(const std::vector<double>& x);
 
   // Anchor positions: input, rest (lambda_d = 0) and current solution, #A by 3.
   MatrixX3d input_anchors() const;
