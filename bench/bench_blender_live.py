@@ -1,12 +1,14 @@
 """How fast Lanteri Live is inside Blender, at 30k and 375k vertices (issue: interactive at scale).
 
-    blender -b --factory-startup --python bench/bench_blender_live.py -- [--quick]
-    build/venv-bpy-4.5.15/bin/python bench/bench_blender_live.py [--quick]
+    blender -b --factory-startup --python bench/bench_blender_live.py -- [--quick] [--flatten]
+    build/venv-bpy-4.5.15/bin/python bench/bench_blender_live.py [--quick] [--flatten]
 
 For each mesh: segment (VSA, 24 planes) and set up once, then N slider changes, each timed from
 the property change to the new positions in what the viewport draws — the core's update, the
 shape key written, and the depsgraph evaluated (``view_layer.update()``), rasterization excluded.
 Prints the median and the 95th percentile of each part, and updates per second at the median.
+The slider dragged is Exaggeration, or with --flatten Flatten (planarization, which the Lanteri
+constraints see, so it re-solves too).
 Meshes: ICT head scans re-triangulated to 30k and 375k vertices (from ../shared); without
 ../shared, the built-in bust at 37k and 149k vertices.
 """
@@ -28,6 +30,7 @@ import lanteri  # noqa: E402
 
 ARGS = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
 QUICK = "--quick" in ARGS
+FLATTEN = "--flatten" in ARGS
 
 
 ICT_VERTICES = {"30k": 30000, "375k": 375000}
@@ -93,7 +96,11 @@ def bench(name, build):
     runs = 10 if QUICK else 40
     parts = {"core update": [], "write key": [], "evaluate": [], "total": []}
     for k in range(runs):
-        obj.lanteri.exaggeration = 0.8 + 1.2 * ((k * 7) % runs) / runs  # a slider being dragged
+        step = ((k * 7) % runs) / runs  # a slider being dragged
+        if FLATTEN:
+            obj.lanteri.planarize = 0.1 + 0.8 * step
+        else:
+            obj.lanteri.exaggeration = 0.8 + 1.2 * step
         t0 = time.perf_counter()
         session.apply_properties()
         session.update()
@@ -116,7 +123,8 @@ def bench(name, build):
     session.finish()
 
     print(f"\n{name}: {len(obj.data.vertices)} vertices, Blender {bpy.app.version_string}; "
-          f"segment {segment_seconds:.2f} s, live set-up {setup_seconds:.2f} s; {runs} updates")
+          f"segment {segment_seconds:.2f} s, live set-up {setup_seconds:.2f} s; {runs} updates "
+          f"of {'Flatten' if FLATTEN else 'Exaggeration'}")
     for part, values in parts.items():
         print(f"  {part:12s} median {statistics.median(values) * 1000:7.1f} ms   "
               f"p95 {percentile(values, 95) * 1000:7.1f} ms")
