@@ -78,6 +78,22 @@ def test_labels_agree_between_identities():
     assert agree >= 0.78, agree
 
 
+def test_cutting_off_the_back_of_the_head_leaves_the_face_where_it_was():
+    """One identity, whole and without the back of the head: the same landmarks on both.
+
+    When the crown, the back and the neck pulled on the fit too, the face slid on the cut scan:
+    this identity's chin tip came out 9 mm from where the whole head put it (mean 3.1 mm)."""
+    found = []
+    for cut in (False, True):
+        V, F, _ = shared_or_skip(face_scans.face_scan, 307, 12000, tilt=0.0, cut=cut)
+        r = lanteri.fit_template(V, F)
+        found.append({l.name: np.asarray(l.position) for l in r.landmarks})
+    moved_mm = {name: 10 * float(np.linalg.norm(found[0][name] - found[1][name]))
+                for name in face_scans.EXACT}  # cm scans
+    assert np.mean(list(moved_mm.values())) <= 1.5, moved_mm  # 0.85 now
+    assert max(moved_mm.values()) <= 4.0, moved_mm  # 2.7 now
+
+
 def test_planes_mirror_on_a_symmetric_head():
     V, F, _ = shared_or_skip(face_scans.face_scan, 0, 12000, tilt=0.0, identity_scale=0.0)
     r = lanteri.fit_template(V, F)
