@@ -114,6 +114,14 @@ std::vector<char> face_vertices(const FaceTemplate& tpl) {
   return on;
 }
 
+// The indices whose mask entry is set.
+std::vector<int> marked(const std::vector<char>& mask) {
+  std::vector<int> out;
+  for (int i = 0; i < int(mask.size()); ++i)
+    if (mask[size_t(i)]) out.push_back(i);
+  return out;
+}
+
 // Share of the template's face vertices that found the scan within `within`.
 double coverage(const std::vector<Match>& matches, const std::vector<char>& on_face,
                 double within) {
@@ -317,21 +325,34 @@ struct NonrigidFit {
 // The rest of the template (crown, back of the head, neck) is carried along by the graph's
 // regularization: scans lack it or differ there (hair, shoulders, a cut), and fitting it pulls
 // the face: on a scan without the back of the head the chin slid up by 11 mm.
-std::vector<char> face_and_margin(const FaceTemplate& tpl, const std::vector<char>& on_face,
+std::vector<char> face_and_margin(const FaceTemplate& tpl, const std::vector<int>& face,
                                   double margin) {
-  std::vector<int> face;
-  for (int v = 0; v < int(on_face.size()); ++v)
-    if (on_face[size_t(v)]) face.push_back(v);
   MatrixX3d P(Eigen::Index(face.size()), 3);
   for (size_t i = 0; i < face.size(); ++i) P.row(Eigen::Index(i)) = tpl.V.row(face[i]);
   const PointIndex index(P);
-  std::vector<char> out(on_face.size(), 0);
+  std::vector<char> out(size_t(tpl.V.rows()), 0);
   for (Eigen::Index v = 0; v < tpl.V.rows(); ++v) {
     double d2 = 0;
     index.nearest(tpl.V.row(v), &d2);
     out[size_t(v)] = d2 < margin * margin;
   }
   return out;
+}
+
+// How far the face had to bend from the aligned template (a face bends little), once the
+// similarity that best carries the template's face onto the fitted one X is taken out: the 95th
+// percentile over the face vertices, over the head height.
+double bending(const FaceTemplate& tpl, const MatrixX3d& X, const std::vector<int>& face) {
+  Eigen::Matrix3Xd rest(3, Eigen::Index(face.size())), fitted(3, rest.cols());
+  for (size_t i = 0; i < face.size(); ++i) {
+    rest.col(Eigen::Index(i)) = tpl.V.row(face[i]).transpose();
+    fitted.col(Eigen::Index(i)) = X.row(face[i]).transpose();
+  }
+  const Similarity moved = Similarity::from_matrix(Eigen::umeyama(rest, fitted, true));
+  std::vector<double> bent;
+  for (Eigen::Index i = 0; i < rest.cols(); ++i)
+    bent.push_back((fitted.col(i) - moved.to_scan(rest.col(i))).norm() / tpl.head_height);
+  return percentile(bent, 0.95);
 }
 
 // Embedded deformation fit (Li et al. 2009): point-to-plane + point-to-point data terms over
@@ -351,7 +372,8 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
     user.push_back(t);
   }
   const auto on_face = face_vertices(tpl);
-  const auto data = face_and_margin(tpl, on_face, kDataMargin * H);
+  const std::vector<int> face = marked(on_face);
+  const auto data = face_and_margin(tpl, face, kDataMargin * H);
   auto deformed = [&] {
     MatrixX3d X(tpl.V.rows(), 3);
     for (Eigen::Index v = 0; v < X.rows(); ++v) X.row(v) = graph.deform(bindings[size_t(v)]);
@@ -385,21 +407,7 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
   out.X = deformed();
   out.coverage = coverage(match(scan, S, out.X, vertex_normals(out.X, tpl.F), kInlier * H), on_face,
                           kInlier * H);
-  // How far the face had to bend from the aligned template (a face bends little), once the
-  // similarity that best carries the template's face onto the fitted one is taken out.
-  std::vector<int> face;
-  for (int v = 0; v < int(on_face.size()); ++v)
-    if (on_face[size_t(v)]) face.push_back(v);
-  Eigen::Matrix3Xd rest(3, Eigen::Index(face.size())), fitted(3, rest.cols());
-  for (size_t i = 0; i < face.size(); ++i) {
-    rest.col(Eigen::Index(i)) = tpl.V.row(face[i]).transpose();
-    fitted.col(Eigen::Index(i)) = out.X.row(face[i]).transpose();
-  }
-  const Similarity moved = Similarity::from_matrix(Eigen::umeyama(rest, fitted, true));
-  std::vector<double> bent;
-  for (Eigen::Index i = 0; i < rest.cols(); ++i)
-    bent.push_back((fitted.col(i) - moved.to_scan(rest.col(i))).norm() / H);
-  out.bending = percentile(bent, 0.95);
+  out.bending = bending(tpl, out.X, face);
   for (const auto& [name, l] : tpl.landmarks)
     out.landmarks[name] = graph.deform(graph.bind(landmark_position(tpl.V, tpl.F, l)));
   return out;
@@ -552,9 +560,7 @@ FitQuality measure_fit(const Scan& scan, const Similarity& S, const FaceTemplate
   for (Eigen::Index f = 0; f < scan.F.rows(); ++f)
     if (labels[size_t(f)] >= 0)
       for (int k = 0; k < 3; ++k) on_face[size_t(scan.F(f, k))] = 1;
-  std::vector<int> verts;
-  for (int v = 0; v < int(on_face.size()); ++v)
-    if (on_face[size_t(v)]) verts.push_back(v);
+  const std::vector<int> verts = marked(on_face);
   std::vector<double> d(verts.size());
 #pragma omp parallel for schedule(static)
   for (long i = 0; i < long(verts.size()); ++i)
