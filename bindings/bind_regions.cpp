@@ -31,9 +31,7 @@ void bind_template_fit(py::module_& m) {
   py::class_<TemplateFitResult>(m, "TemplateFitResult")
       .def_property_readonly("labels",
                              [](const TemplateFitResult& r) {
-                               py::array_t<int> out(py::ssize_t(r.labels.size()));
-                               std::copy(r.labels.begin(), r.labels.end(), out.mutable_data());
-                               return out;
+                               return new_vector<int>(r.labels.size(), r.labels.data());
                              })
       .def_readonly("region_names", &TemplateFitResult::region_names)
       .def_readonly("landmarks", &TemplateFitResult::landmarks)
@@ -66,8 +64,8 @@ void bind_template_fit(py::module_& m) {
     const FaceTemplate& t = face_template();
     std::map<std::string, Vec3> landmarks;
     for (const auto& [name, l] : t.landmarks) landmarks[name] = landmark_position(t.V, t.F, l);
-    return py::make_tuple(t.V, t.F, py::array_t<int>(py::ssize_t(t.labels.size()), t.labels.data()),
-                          t.planes, landmarks);
+    return py::make_tuple(t.V, t.F, new_vector<int>(t.labels.size(), t.labels.data()), t.planes,
+                          landmarks);
   });
 }
 
@@ -92,7 +90,7 @@ void bind_regions(py::module_& m) {
           o.max_iterations = max_iterations;
           r = segment_vsa(V, F, topo, o, report);
         }
-        return py::array_t<int>(py::ssize_t(r.labels.size()), r.labels.data());
+        return new_vector<int>(r.labels.size(), r.labels.data());
       },
       py::arg("V"), py::arg("F"), py::arg("regions") = 24, py::arg("seed") = 0u,
       py::arg("max_iterations") = 40, py::arg("progress") = py::none());
@@ -124,15 +122,14 @@ void bind_regions(py::module_& m) {
                              [](py::handle self) {
                                const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
 
-                               return py::array_t<int>(py::ssize_t(a.graph.labels.size()),
-                                                       a.graph.labels.data());
+                               return new_vector<int>(a.graph.labels.size(), a.graph.labels.data());
                              })
       .def_property_readonly("anchors",
                              [](py::handle self) {
                                const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
 
-                               return py::array_t<int>(py::ssize_t(a.anchor_vertex.size()),
-                                                       a.anchor_vertex.data());
+                               return new_vector<int>(a.anchor_vertex.size(),
+                                                      a.anchor_vertex.data());
                              })
       .def_property_readonly(
           "anchor_positions",
@@ -141,7 +138,7 @@ void bind_regions(py::module_& m) {
                              [](py::handle self) {
                                const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
 
-                               py::array_t<bool> out(py::ssize_t(a.anchor_fixed.size()));
+                               auto out = new_vector<bool>(a.anchor_fixed.size());
                                for (size_t i = 0; i < a.anchor_fixed.size(); ++i)
                                  out.mutable_at(py::ssize_t(i)) = a.anchor_fixed[i];
                                return out;
@@ -162,7 +159,7 @@ void bind_regions(py::module_& m) {
                              [](py::handle self) {
                                const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
 
-                               py::array_t<double> out(py::ssize_t(a.graph.adjacency.size()));
+                               auto out = new_vector<double>(a.graph.adjacency.size());
                                for (size_t i = 0; i < a.graph.adjacency.size(); ++i)
                                  out.mutable_at(py::ssize_t(i)) = a.graph.adjacency[i].length;
                                return out;
@@ -193,8 +190,8 @@ void bind_regions(py::module_& m) {
                              [](py::handle self) {
                                const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
 
-                               return py::array_t<int>(py::ssize_t(a.triangle_region.size()),
-                                                       a.triangle_region.data());
+                               return new_vector<int>(a.triangle_region.size(),
+                                                      a.triangle_region.data());
                              })
       .def_property_readonly("coarse_edges",
                              [](py::handle self) {

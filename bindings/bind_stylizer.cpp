@@ -158,8 +158,8 @@ void bind_stylizer(py::module_& m) {
       .def_property_readonly("smoothing_field",
                              [](py::handle self) {
                                const Stylizer& s = checked(self);
-                               return py::array_t<float>(py::ssize_t(s.smoothing_field().size()),
-                                                         s.smoothing_field().data());
+                               return new_vector<float>(s.smoothing_field().size(),
+                                                        s.smoothing_field().data());
                              })
       .def_property_readonly("smoothing_levels",
                              [](py::handle s) { return checked(s).pyramid().level_widths(); })

@@ -23,6 +23,15 @@ void bind_stylizer(py::module_& m);
 void bind_measure(py::module_& m);
 void bind_look(py::module_& m);
 
+// A new 1-D numpy array of n values, copied from `data` when given. The shape goes in as a
+// container so that the strides come from sizeof(T): pybind11 2.10's count constructor reads the
+// element size through numpy 1's descriptor layout, which numpy 2 changed, and under numpy 2
+// every label array came back scrambled (all -1).
+template <class T>
+py::array_t<T> new_vector(size_t n, const T* data = nullptr) {
+  return py::array_t<T>(std::vector<py::ssize_t>{py::ssize_t(n)}, data);
+}
+
 // A Python callable progress(fraction, stage) -> bool (None or True go on) as a core Progress,
 // called with the GIL taken; None gives no progress. Destroy the result with the GIL held.
 inline Progress python_progress(const py::object& progress) {

@@ -17,6 +17,31 @@ bl_info = {
     "tracker_url": "https://github.com/lanteri/lanteri/issues",
 }
 
+__all__ = [
+    "LANDMARK_NAMES",
+    "Abstraction",
+    "Cancelled",
+    "FitResult",
+    "InputError",
+    "Stylizer",
+    "abstract",
+    "builtin_head",
+    "check_mesh",
+    "face_template",
+    "fit_template",
+    "load_mesh",
+    "measure",
+    "save_mesh",
+    "segment_vsa",
+    "BORDER_CONTROLS",
+    "CONTROLS",
+    "REGION_CONTROLS",
+    "load_look",
+    "preset",
+    "preset_names",
+    "save_look",
+]
+
 try:
     from .api import (  # noqa: F401
         LANDMARK_NAMES,
@@ -45,33 +70,16 @@ try:
         save_look,
     )
 
-    __all__ = [
-        "LANDMARK_NAMES",
-        "Abstraction",
-        "Cancelled",
-        "FitResult",
-        "InputError",
-        "Stylizer",
-        "abstract",
-        "builtin_head",
-        "check_mesh",
-        "face_template",
-        "fit_template",
-        "load_mesh",
-        "measure",
-        "save_mesh",
-        "segment_vsa",
-        "BORDER_CONTROLS",
-        "CONTROLS",
-        "REGION_CONTROLS",
-        "load_look",
-        "preset",
-        "preset_names",
-        "save_look",
-    ]
     CORE_ERROR = None
 except ImportError as error:  # the native core is missing or built for another Python
     CORE_ERROR = error
+
+    def __getattr__(name):
+        """Outside Blender, what the core's absence means, at the first use of the API."""
+        if name not in __all__:
+            raise AttributeError(f"module 'lanteri' has no attribute {name!r}")
+        raise ImportError(f"lanteri.{name} needs the native core, which did not load: "
+                          f"{CORE_ERROR}") from CORE_ERROR
 
 
 def register():

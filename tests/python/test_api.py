@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -117,3 +120,46 @@ def test_degenerate_faces_do_not_make_nans(builtin_head):
 def test_builtin_head_refuses_subdivisions_outside_its_range(subdivisions):
     with pytest.raises(ValueError, match="from 3 to 8"):
         lanteri.builtin_head(subdivisions)
+
+
+def _interpreter_with_numpy_2():
+    """A Python 3 on PATH, other than this one, that has numpy 2 (pip's numpy is 2 now)."""
+    import shutil
+    import subprocess
+    import sys
+
+    for name in ("python3", "python3.11"):
+        exe = shutil.which(name)
+        if not exe or os.path.realpath(exe) == os.path.realpath(sys.executable):
+            continue
+        probe = subprocess.run([exe, "-c", "import sys, numpy; print(sys.version_info[:2] == "
+                                f"{tuple(sys.version_info[:2])!r} and int(numpy.__version__"
+                                ".split('.')[0]) >= 2)"], capture_output=True, text=True)
+        if probe.stdout.strip() == "True":
+            return exe
+    return None
+
+
+def test_under_numpy_2_the_arrays_are_right_or_the_core_says_why_not():
+    """pybind11 2.10 (Debian 12) builds read numpy 2 arrays through numpy 1's layouts: labels came
+    back all -1 and Landmark() crashed Python. Either the labels are right, or the import says
+    what to do."""
+    import subprocess
+
+    exe = _interpreter_with_numpy_2()
+    if exe is None:
+        pytest.skip("no other Python 3.11 with numpy 2 on PATH")
+    V, F, _ = lanteri.builtin_head(3)
+    expected = np.asarray(lanteri.segment_vsa(V, F, 12))
+    script = ("import sys, numpy as np; sys.path.insert(0, sys.argv[1]); import lanteri\n"
+              "try:\n V, F, _ = lanteri.builtin_head(3)\n"
+              "except ImportError as e:\n print('refused:', e); raise SystemExit\n"
+              "lanteri._core.Landmark('nose_tip', vertex=3)\n"
+              "print(' '.join(map(str, lanteri.segment_vsa(V, F, 12))))\n")
+    out = subprocess.run([exe, "-c", script, str(Path(lanteri.__file__).parent.parent)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    if out.stdout.startswith("refused:"):
+        assert "numpy 2" in out.stdout and "pip install 'numpy<2'" in out.stdout, out.stdout
+    else:
+        assert np.array_equal(np.array(out.stdout.split(), int), expected)
