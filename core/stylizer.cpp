@@ -241,11 +241,6 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   }
   // Positions in float: the output is float32, so double input adds nothing to it.
   V_ = V.cast<float>();
-  rest_sides_.resize(faces_.size());
-  for (size_t f = 0; f < faces_.size(); ++f) {
-    const auto& v = faces_[f];
-    rest_sides_[f] = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
-  }
   diagonal_ = bounding_box_diagonal(V);
   // Give the set-up's scratch memory back to the system, so what stays is what updates use.
   malloc_trim(0);
@@ -423,7 +418,7 @@ void Stylizer::blend(const std::vector<char>* only) {
 
 double Stylizer::unfolding_share(int f) const {
   const auto& v = faces_[size_t(f)];
-  const Eigen::Vector3f& rest = rest_sides_[size_t(f)];
+  const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
   auto facing = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
     return rest.dot((b - a).cross(c - a));
   };
@@ -619,7 +614,7 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
 
 size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
-  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + faces_.size() * 24 +
+  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + faces_.size() * 12 +
          field_.size() * 4 + blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 +
          nV * 12 /*out*/ + nV * 12 /*V as float*/ + nV /*moved*/;
 }

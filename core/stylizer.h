@@ -103,7 +103,6 @@ class Stylizer {
   double diagonal_ = 1.0;
   MatrixX3i F_;  // all faces during set-up; afterwards only those landmarks sit on
   std::vector<std::array<int, 3>> faces_;  // the faces unfold() watches (watched_faces)
-  std::vector<Eigen::Vector3f> rest_sides_;  // per watched face: (v1 - v0) x (v2 - v0) at rest
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
   std::unique_ptr<SkinningPyramid> pyramid_;
