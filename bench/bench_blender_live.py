@@ -6,9 +6,6 @@
 For each mesh: segment (VSA, 24 planes) and set up once, then N slider changes, each timed from
 the property change to the new positions in what the viewport draws — the core's update, the
 shape key written, and the depsgraph evaluated (``view_layer.update()``), rasterization excluded.
-While the slider moves, each update is a preview, as Live's ticks make it (the re-solves that
-only re-balance the Lanteri constraints wait); the exact result that follows once the slider
-rests is timed once at the end.
 Prints the median and the 95th percentile of each part, and updates per second at the median.
 The slider dragged is Exaggeration, or with --flatten Flatten (planarization, which the Lanteri
 constraints see, so it re-solves too).
@@ -106,7 +103,7 @@ def bench(name, build):
             obj.lanteri.exaggeration = 0.8 + 1.2 * step
         t0 = time.perf_counter()
         session.apply_properties()
-        session.update(preview=True)  # what a tick does while the slider moves
+        session.update()
         t1 = time.perf_counter()
         session.write_shape_key()
         t2 = time.perf_counter()
@@ -116,11 +113,6 @@ def bench(name, build):
         parts["write key"].append(t2 - t1)
         parts["evaluate"].append(t3 - t2)
         parts["total"].append(t3 - t0)
-    t = time.perf_counter()  # the sliders rest: the exact result (the Lanteri re-solves)
-    session.update()
-    session.write_shape_key()
-    view_layer.update()
-    settle_seconds = time.perf_counter() - t
     value_only = []
     block = obj.data.shape_keys.key_blocks[live.SHAPE_KEY_NAME]
     for k in range(runs // 2):
@@ -136,7 +128,6 @@ def bench(name, build):
     for part, values in parts.items():
         print(f"  {part:12s} median {statistics.median(values) * 1000:7.1f} ms   "
               f"p95 {percentile(values, 95) * 1000:7.1f} ms")
-    print(f"  then, the slider at rest, the exact result in {settle_seconds * 1000:.0f} ms")
     print(f"  (a shape key value change alone evaluates in median "
           f"{statistics.median(value_only) * 1000:.1f} ms)")
     median = statistics.median(parts["total"])

@@ -254,11 +254,11 @@ void Stylizer::set_params(const StyleParams& p) {
   if (a.exaggeration != b.exaggeration || a.planarity != b.planarity || a.area != b.area ||
       a.edge != b.edge || a.vertex != b.vertex || a.normal != b.normal || a.lanteri != b.lanteri ||
       a.lanteri_weight != b.lanteri_weight)
-    mark_solve(false);
+    solve_dirty_ = true;
   if (p.planarize != params_.planarize) {
     transforms_dirty_ = true;
     // The Lanteri constraints measure through T(p), planarization included (Eq. 3, 11).
-    if (p.coarse.lanteri && solver_->has_lanteri_constraints()) mark_solve(true);
+    if (p.coarse.lanteri && solver_->has_lanteri_constraints()) solve_dirty_ = true;
   }
   if (p.smoothing != params_.smoothing) {
     weights_dirty_ = true;
@@ -279,7 +279,7 @@ void Stylizer::set_border(int i, int j, double exaggeration_scale, double smooth
       throw InputError("regions " + std::to_string(i) + " and " + std::to_string(j) +
                        " do not share a border");
     solver_->set_border_scale(pair, exaggeration_scale);
-    mark_solve(false);
+    solve_dirty_ = true;
   }
   if (b < 0) return;
   const double old = border_smoothing_[size_t(b)];
@@ -296,12 +296,7 @@ void Stylizer::set_region(int r, double planarize) {
     throw InputError("there is no region " + std::to_string(r));
   region_planarize_[size_t(r)] = planarize;
   transforms_dirty_ = true;
-  if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) mark_solve(true);
-}
-
-void Stylizer::mark_solve(bool lanteri_only) {
-  lanteri_solve_only_ = lanteri_only && (lanteri_solve_only_ || !solve_dirty_);
-  solve_dirty_ = true;
+  if (params_.coarse.lanteri && solver_->has_lanteri_constraints()) solve_dirty_ = true;
 }
 
 int Stylizer::adjacency_pair(int i, int j) const {
@@ -345,7 +340,6 @@ int Stylizer::apply_look(const Look& look, bool skip_missing) {
   std::fill(border_smoothing_.begin(), border_smoothing_.end(), NAN);
   std::fill(region_planarize_.begin(), region_planarize_.end(), NAN);
   solve_dirty_ = weights_dirty_ = transforms_dirty_ = many_borders_dirty_ = true;
-  lanteri_solve_only_ = false;
   set_params(look.globals);
   for (const auto& b : look.borders)
     if (fits(b)) set_border(b.i, b.j, b.exaggeration.value_or(NAN), b.smoothing.value_or(NAN));
@@ -481,7 +475,7 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
   return hit;
 }
 
-void Stylizer::settle_correction(bool preview) {
+void Stylizer::settle_correction() {
   // Scale down the folding regions' correction and redo only their vertices, until nothing
   // folds; then, as the Lanteri constraints see the scaled correction, re-solve (warm) once and
   // check again.
@@ -499,10 +493,6 @@ void Stylizer::settle_correction(bool preview) {
       if (round == 0) scaled_state_.clear();  // nothing folded: no re-solve to start
       return;
     }
-    if (preview) {
-      settled_ = false;
-      return;
-    }
     solver_->set_correction_scale(unfold_scale_);
     if (round == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
     const int iterations = last_solved_ ? last_solve_.iterations : 0;
@@ -515,30 +505,26 @@ void Stylizer::settle_correction(bool preview) {
   }
 }
 
-const MatrixX3f& Stylizer::update(bool preview) {
+const MatrixX3f& Stylizer::update() {
   const auto t_start = Clock::now();
   timings_ = {};
   last_solved_ = false;
   last_domains_ = 0;
   bool changed = false;
-  if (!preview && !settled_) mark_solve(true);  // what the previews left undone
-  settled_ = true;
-  if (preview && solve_dirty_ && lanteri_solve_only_) {
-    settled_ = false;  // the solve waits for the next full update
-  } else if (solve_dirty_ && std::any_of(unfold_scale_.begin(), unfold_scale_.end(),
-                                         [](double x) { return x != 1.0; })) {
+  if (solve_dirty_ &&
+      std::any_of(unfold_scale_.begin(), unfold_scale_.end(), [](double x) { return x != 1.0; })) {
     // A new solve starts from the whole correction; unfold() scales it down where it folds.
     unfold_scale_.assign(unfold_scale_.size(), 1.0);
     solver_->set_correction_scale(unfold_scale_);
   }
-  if (solve_dirty_ && settled_) {
+  if (solve_dirty_) {
     auto t0 = Clock::now();
     solver_->set_weights(params_.coarse);
     solver_->set_planarization(planarization());
     if (!whole_state_.empty()) solver_->set_state(whole_state_);
     last_solve_ = solver_->solve();
     whole_state_ = solver_->state();
-    solve_dirty_ = lanteri_solve_only_ = false;
+    solve_dirty_ = false;
     transforms_dirty_ = true;
     last_solved_ = true;
     timings_.solve = since(t0);
@@ -570,7 +556,7 @@ const MatrixX3f& Stylizer::update(bool preview) {
   if (changed) {
     auto t0 = Clock::now();
     blend();
-    settle_correction(preview);
+    settle_correction();
     timings_.blend = since(t0);
   }
   timings_.total = since(t_start);

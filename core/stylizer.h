@@ -53,14 +53,7 @@ class Stylizer {
 
   // Full-resolution positions in the input's vertex order. The buffer is owned by the Stylizer
   // and rewritten by the next update().
-  //
-  // A preview (while a slider is dragged) skips the two re-solves that only re-balance the
-  // Lanteri constraints: the one a planarization change needs (they measure through the
-  // planarized transfer) and the one after unfolding scaled a region's correction down. The
-  // stylization itself is there; the Lanteri measurements may drift by a few percent until the
-  // next full update() (settled() is false until then), which makes exactly the full result.
-  const MatrixX3f& update(bool preview = false);
-  bool settled() const { return settled_; }
+  const MatrixX3f& update();
 
   const Abstraction& abstraction() const { return *abstraction_; }
   const CoarseSolver& solver() const { return *solver_; }
@@ -84,9 +77,6 @@ class Stylizer {
 
  private:
   void refresh_transforms();
-  // A control changed that the coarse solve sees; lanteri_only: only through the Lanteri
-  // constraints (planarization).
-  void mark_solve(bool lanteri_only);
   int adjacency_pair(int i, int j) const;     // index into graph.adjacency, or -1
   bool fits(const BorderLook& b) const;       // the border exists for each value it sets
   std::vector<double> planarization() const;  // mu_r per region (override or global)
@@ -101,8 +91,7 @@ class Stylizer {
   // Scales down the folding regions' correction and returns them (moved_only: only faces with a
   // vertex the last incremental blend moved are checked).
   std::vector<char> unfold(bool moved_only);
-  void settle_correction(
-      bool preview);                  // unfold passes, then a re-solve for the Lanteri constraints
+  void settle_correction();           // unfold passes, then a re-solve for the Lanteri constraints
   std::vector<double> unfold_scale_;  // per region, this update
   std::vector<char> moved_;           // per vertex: redone by the last incremental blend
   // Warm starts: the last solution with the whole correction (where each update's solve starts
@@ -131,9 +120,6 @@ class Stylizer {
   std::vector<double> border_smoothing_;  // per smoothing border, NaN = global
   std::vector<double> region_planarize_;  // per region, NaN = global
   bool solve_dirty_ = true, weights_dirty_ = true, transforms_dirty_ = true;
-  // The pending solve only re-balances the Lanteri constraints (a preview may defer it).
-  bool lanteri_solve_only_ = false;
-  bool settled_ = true;    // false while a preview left a Lanteri re-solve undone
   int dirty_border_ = -1;  // the one border whose smoothing changed, or -1 for all
   bool many_borders_dirty_ = false;
 

@@ -237,15 +237,8 @@ class Stylizer:
         """Per-region planarization mu_r (None follows the global value)."""
         self._impl.set_region(int(r), planarize)
 
-    def update(self, preview: bool = False) -> np.ndarray:
-        """The stylized positions (#V by 3 float32, a read-only view the next update rewrites).
-
-        ``preview=True`` while a slider is dragged: it skips the re-solves that only re-balance
-        the Lanteri constraints (after a planarization change, and after a region's correction
-        was scaled down so that no triangle folds), so the Lanteri measurements may drift by a
-        few percent; ``settled`` is False until the next full ``update()`` makes the exact result.
-        """
-        return self._impl.update(bool(preview))
+    def update(self) -> np.ndarray:
+        return self._impl.update()
 
     def __getattr__(self, name):  # read-only views: last_solve, timings, anchors_*, ...
         return getattr(self._impl, name)

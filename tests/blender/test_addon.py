@@ -285,38 +285,6 @@ def test_tick_reupdates_only_when_a_property_changed(segmented):
     live.finish()
 
 
-def test_while_a_slider_moves_live_writes_previews_then_the_exact_result(segmented):
-    """A planarization change re-solves the coarse mesh for the Lanteri constraints (40 ms on a
-    30k head, 80 at 375k): while the slider moves, each tick writes a preview without it; once
-    the sliders rest SETTLE_SECONDS, or at Enter, the exact result replaces it."""
-    from lanteri.blender import live as live_module
-
-    live = start_live(segmented)
-    assert live.stylizer.measures, "the built-in head has landmarks: Lanteri constraints"
-    assert live.stylizer.settled
-    for mu in (0.3, 0.5, 0.7):
-        segmented.lanteri.planarize = mu
-        assert live.tick()
-        assert not live.stylizer.timings["solved"]
-    assert not live.stylizer.settled
-    preview = key_coords(segmented, "Lanteri")
-    assert not live.tick()  # too soon: the slider may still be moving
-    live._changed_at -= live_module.SETTLE_SECONDS
-    assert live.tick()
-    assert live.stylizer.settled and live.stylizer.timings["solved"]
-    exact = key_coords(segmented, "Lanteri")
-    assert np.abs(exact - preview).max() > 1e-6  # the Lanteri re-solve moved it
-    np.testing.assert_array_equal(exact, live.positions.ravel())
-    assert not live.tick()  # settled: nothing more to do
-
-    segmented.lanteri.planarize = 0.2  # Enter in the middle of a drag keeps the exact result
-    assert live.tick() and not live.stylizer.settled
-    live.finish()
-    assert live.stylizer.settled
-    np.testing.assert_array_equal(key_coords(segmented, "Lanteri"),
-                                  np.asarray(live.stylizer.update()).ravel())
-
-
 def test_cancel_restores_an_existing_shape_key(segmented):
     # a "Lanteri" key from an earlier session, edited by hand
     live = start_live(segmented)

@@ -421,31 +421,3 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     assert np.median(error) < 0.4, np.median(error)
     flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 10
-
-
-def test_a_preview_defers_the_lanteri_re_solve_to_the_next_full_update():
-    """While a slider is dragged the add-on asks for previews: a planarization change then skips
-    the coarse re-solve that only re-balances the Lanteri constraints, and the next full update
-    gives what full updates all along would have."""
-    V, F, lm = lanteri.builtin_head(5)
-    labels = lanteri.segment_vsa(V, F, regions=16)
-    dragged, direct = lanteri.Stylizer(V, F, labels, lm), lanteri.Stylizer(V, F, labels, lm)
-    assert dragged.measures
-    for s in (dragged, direct):
-        s.set_params(exaggeration=1.8)
-        s.update()
-    for mu in (0.2, 0.4, 0.6):
-        dragged.set_params(planarize=mu)
-        preview = np.array(dragged.update(preview=True))
-        assert not dragged.timings["solved"] and not dragged.settled
-    direct.set_params(planarize=0.6)
-    exact = np.array(direct.update())
-    settled = np.array(dragged.update())
-    assert dragged.settled and dragged.timings["solved"]
-    diag = np.linalg.norm(V.max(0) - V.min(0))
-    assert np.abs(settled - exact).max() <= 1e-5 * diag
-    assert np.abs(preview - exact).max() > 1e-5 * diag  # the preview did skip something
-    # An exaggeration change is the look itself: a preview solves it.
-    dragged.set_params(exaggeration=2.0)
-    dragged.update(preview=True)
-    assert dragged.timings["solved"]

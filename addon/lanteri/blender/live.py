@@ -24,9 +24,6 @@ TOPOLOGY_CHANGED = ("The mesh's faces changed since it was segmented (a sculpt k
                     "edit of its topology does not): press Segment into Planes again.")
 NOT_SEGMENTED = "No planes yet: press Segment into Planes first."
 IDLE_CHECK_TICKS = 15  # while the sliders rest, every 15th tick checks the base mesh
-# While a slider moves, each tick writes a preview (the core skips the re-solves that only keep
-# the Lanteri measurements); once the sliders have rested this long, the exact result follows.
-SETTLE_SECONDS = 0.15
 
 
 # --------------------------------------------------------------------------------------------
@@ -291,7 +288,6 @@ class LiveSession:
         self._mode = "OBJECT"
         self.timer = None  # the modal operator's event timer
         self._idle_ticks = 0
-        self._changed_at = 0.0  # when a tick last pushed a changed property
 
     # -- finding the object again
     def _find_object(self):
@@ -402,8 +398,8 @@ class LiveSession:
         return looks.push(self.stylizer, self.properties_state(settings), self._applied,
                           len(settings.regions))
 
-    def update(self, preview=False):
-        result = self.stylizer.update(preview=preview)
+    def update(self):
+        result = self.stylizer.update()
         if self.positions is None or self.positions.shape != result.shape:
             self.positions = np.empty(result.shape, dtype=np.float32)
         np.copyto(self.positions, result)
@@ -446,8 +442,7 @@ class LiveSession:
         return None
 
     def tick(self, rebuild=None):
-        """One timer tick: if a property changed, re-solve and write a preview; once the sliders
-        have rested SETTLE_SECONDS, write the exact result. True if it wrote.
+        """One timer tick: if a property changed, re-solve and write. True if it wrote.
         Pauses outside Object Mode; back in it, a sculpted base mesh needs a new set-up:
         ``rebuild(request)`` starts it (the modal operator builds in a worker thread and calls
         ``adopt``), without it the set-up is rebuilt here and now."""
@@ -473,14 +468,10 @@ class LiveSession:
                     return False
                 self.adopt(request.build(), request.reason)
         start = time.perf_counter()
-        if self.apply_properties():
-            self._idle_ticks = 0
-            self._changed_at = start
-            self.update(preview=True)
-        elif self.stylizer.settled or start - self._changed_at < SETTLE_SECONDS:
+        if not self.apply_properties():
             return False
-        else:  # the sliders rest: the exact result
-            self.update()
+        self._idle_ticks = 0
+        self.update()
         self.write_shape_key()
         self.ticks += 1
         self.last_tick_seconds = time.perf_counter() - start
@@ -525,9 +516,6 @@ class LiveSession:
             obj = self.object
         except LanteriError:
             return
-        if self.stylizer is not None and not self.stylizer.settled:  # ended mid-preview
-            self.update()
-            self.write_shape_key()
         if self._written and self.positions is not None:
             obj.lanteri.written_hash = crc(self.positions.ravel())
             obj.lanteri.written_look = json.dumps(looks.from_settings(obj.lanteri))
