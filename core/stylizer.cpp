@@ -475,7 +475,7 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
   return hit;
 }
 
-void Stylizer::settle_correction() {
+void Stylizer::settle_correction(bool cold) {
   // Scale down the folding regions' correction and redo only their vertices, until nothing
   // folds; then, as the Lanteri constraints see the scaled correction, re-solve (warm) once and
   // check again.
@@ -496,7 +496,7 @@ void Stylizer::settle_correction() {
     solver_->set_correction_scale(unfold_scale_);
     if (round == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
     const int iterations = last_solved_ ? last_solve_.iterations : 0;
-    last_solve_ = solver_->solve();
+    last_solve_ = solver_->solve(cold);
     scaled_state_ = solver_->state();
     last_solve_.iterations += iterations;
     last_solved_ = true;
@@ -517,6 +517,7 @@ const MatrixX3f& Stylizer::update() {
     unfold_scale_.assign(unfold_scale_.size(), 1.0);
     solver_->set_correction_scale(unfold_scale_);
   }
+  const bool cold = whole_state_.empty();  // the first solve: a one-shot result (the CLI's)
   if (solve_dirty_) {
     auto t0 = Clock::now();
     solver_->set_weights(params_.coarse);
@@ -556,7 +557,7 @@ const MatrixX3f& Stylizer::update() {
   if (changed) {
     auto t0 = Clock::now();
     blend();
-    settle_correction();
+    settle_correction(cold);
     timings_.blend = since(t0);
   }
   timings_.total = since(t_start);

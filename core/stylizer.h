@@ -91,7 +91,9 @@ class Stylizer {
   // Scales down the folding regions' correction and returns them (moved_only: only faces with a
   // vertex the last incremental blend moved are checked).
   std::vector<char> unfold(bool moved_only);
-  void settle_correction();           // unfold passes, then a re-solve for the Lanteri constraints
+  // Unfold passes, then a re-solve for the Lanteri constraints; cold (the first update, a
+  // one-shot result such as the CLI's): the re-solve converges as fully as the first solve.
+  void settle_correction(bool cold);
   std::vector<double> unfold_scale_;  // per region, this update
   std::vector<char> moved_;           // per vertex: redone by the last incremental blend
   // Warm starts: the last solution with the whole correction (where each update's solve starts

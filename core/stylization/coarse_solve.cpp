@@ -447,7 +447,7 @@ void CoarseSolver::set_state(const std::vector<double>& x) {
   std::copy(x.begin(), x.end(), x_.begin());  // the problem's parameter blocks point into x_
 }
 
-SolveReport CoarseSolver::solve() {
+SolveReport CoarseSolver::solve(bool converge) {
   bool was_rest = false;
   if (rest_dirty_) {
     solve_rest();
@@ -470,7 +470,7 @@ SolveReport CoarseSolver::solve() {
     if (was_rest) x_ = rest_x_;
     // A solve from rest converges fully (the result must not depend on where it stopped); a
     // warm-started slider update stops at the default tolerance.
-    cold_ = was_rest || first_solve_;
+    cold_ = was_rest || first_solve_ || converge;
     report = run(false);
     first_solve_ = false;
   }

@@ -83,8 +83,9 @@ class CoarseSolver {
   void set_correction_scale(const std::vector<double>& scale);
 
   // Solves the current weights from the last solution. Re-solves the rest state first when a
-  // weight that shapes it changed.
-  SolveReport solve();
+  // weight that shapes it changed. `converge`: to the tight tolerance of a solve from rest, as
+  // a warm re-solve within a first update needs (its result must not depend on where it stopped).
+  SolveReport solve(bool converge = false);
   // Value of each term at the current anchors.
   std::map<std::string, double> evaluate_terms();
   // The solution (anchor positions, flattened), to warm-start a later solve from it.

@@ -1,6 +1,7 @@
 #include "transfer/anchor_correction.h"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <unordered_map>
 
@@ -75,10 +76,21 @@ std::vector<AnchorCorrection::Row> AnchorCorrection::sparse_rows(const Eigen::Ma
     }
     Entry& e = out[size_t(i)].entry;
     e.region = uint16_t(region);
-    for (int k = 0; k < kTerms; ++k) e.anchor[k] = 0, e.weight[k] = 0;
-    for (size_t k = 0; k < kept && total > 0; ++k) {
+    for (int k = 0; k < kTerms; ++k) e.anchor[k] = kNoAnchor;
+    for (int k = 0; k + 1 < kTerms; ++k) e.weight[k] = 0;
+    if (!(total > 0)) continue;
+    // Quantized so that they sum to 65535 exactly (the rounding goes to the largest): the last
+    // kept anchor's weight is then what the others leave.
+    long sum = 0;
+    std::array<long, kTerms> q{};
+    for (size_t k = 0; k < kept; ++k) {
+      q[k] = std::lround((-order[k].first - floor) / total * 65535.0);
+      sum += q[k];
+    }
+    q[0] += 65535 - sum;
+    for (size_t k = 0; k < kept; ++k) {
       e.anchor[k] = uint16_t(order[k].second);
-      e.weight[k] = uint16_t(std::lround((-order[k].first - floor) / total * 65535.0));
+      if (k + 1 < size_t(kTerms)) e.weight[k] = uint16_t(q[k]);
     }
   }
   return out;
@@ -174,8 +186,9 @@ std::vector<double> AnchorCorrection::weights(int v, int r, int anchors) const {
     const Entry& e = entries_[i];
     if (e.region != r) continue;
     w.assign(size_t(anchors), 0.0);
-    for (int k = 0; k < kTerms; ++k)
-      if (e.weight[k] && e.anchor[k] < anchors) w[e.anchor[k]] += e.weight[k] / 65535.0;
+    e.for_each([&](int anchor, uint32_t weight) {
+      if (anchor < anchors) w[size_t(anchor)] += weight / 65535.0;
+    });
   }
   return w;
 }

@@ -36,28 +36,42 @@ class AnchorCorrection {
       const Entry& e = entries_[i];
       if (e.region != r) continue;
       float x = 0, yy = 0, z = 0;
-      for (int k = 0; k < kTerms && e.weight[k]; ++k) {  // largest first: stop at the unused
-        const float p = float(e.weight[k]);
-        const float* a = r3 + 3 * size_t(e.anchor[k]);
+      e.for_each([&](int anchor, uint32_t weight) {
+        const float p = float(weight);
+        const float* a = r3 + 3 * size_t(anchor);
         x += p * a[0], yy += p * a[1], z += p * a[2];
-      }
+      });
       y += (w / 65535.0) * Eigen::Vector3d(x, yy, z);
       return;
     }
   }
   // The correction keeps each vertex's kTerms largest anchor weights (renormalized): the
-  // harmonic weights fall off fast, and an anchor or a border vertex has one or two.
-  static constexpr int kTerms = 4;
+  // harmonic weights fall off fast, and an anchor or a border vertex has one or two. Inside a
+  // region, four left dimples where the fifth anchor took over (the built-in bust's forehead
+  // and cheeks in the main job's renders); five do not.
+  static constexpr int kTerms = 5;
   // The band stops where the widest level gives the region under 2 %: beyond, w_r C_r is below
   // 2 % of the correction.
   static constexpr float kBandWeight = 0.02f;
   size_t bytes() const;
 
  private:
+  static constexpr uint16_t kNoAnchor = 0xFFFF;
   struct Entry {
     uint16_t region;
-    uint16_t anchor[kTerms];  // positions in the region's anchor list
-    uint16_t weight[kTerms];  // 16-bit fractions of 1, summing to 65535
+    uint16_t anchor[kTerms];      // positions in the region's anchor list, kNoAnchor unused
+    uint16_t weight[kTerms - 1];  // 16-bit fractions of 1, largest first; the last anchor's is
+                                  // what the others leave of 65535 (2 bytes an entry saved)
+    // fn(anchor, weight) for each anchor with a weight (out of 65535).
+    template <typename Fn>
+    void for_each(Fn&& fn) const {
+      uint32_t left = 65535;
+      for (int k = 0; k < kTerms - 1 && weight[k]; ++k) {  // largest first: stop at the unused
+        fn(int(anchor[k]), uint32_t(weight[k]));
+        left -= weight[k];
+      }
+      if (left && anchor[kTerms - 1] != kNoAnchor) fn(int(anchor[kTerms - 1]), left);
+    }
   };
   struct Row {
     int vertex = -1;
