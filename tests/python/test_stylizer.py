@@ -421,3 +421,32 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     assert np.median(error) < 0.4, np.median(error)
     flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 10
+
+
+def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
+    """The main job (the built-in bust, the face template, `sculpted`): inside each plane the
+    displacement stays smooth. With four anchor-correction weights per vertex, dimples showed
+    where a fifth anchor took over (forehead, cheeks in the renders): the 99.9th percentile of the
+    displacement's uniform Laplacian over the planes' interior vertices was 1.33e-3 of the
+    diagonal; with five it is 1.06e-3."""
+    V, F, _ = lanteri.builtin_head()
+    fit = lanteri.fit_template(V, F)
+    labels = np.asarray(fit.labels)
+    landmarks = {l.name: (l.face, np.asarray(l.barycentric)) for l in fit.landmarks}
+    s = lanteri.Stylizer(V, F, labels, landmarks)
+    s.apply_look(lanteri.preset("sculpted"))
+    D = np.array(s.update(), dtype=np.float64) - V
+    edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1), axis=0)
+    degree = np.bincount(edges.ravel(), minlength=len(V)).astype(float)
+    around = np.zeros_like(D)
+    np.add.at(around, edges[:, 0], D[edges[:, 1]])
+    np.add.at(around, edges[:, 1], D[edges[:, 0]])
+    roughness = np.linalg.norm(D - around / degree[:, None], axis=1)
+    low, high = np.full(len(V), 1 << 30), np.full(len(V), -(1 << 30))
+    for k in range(3):
+        np.minimum.at(low, F[:, k], labels)
+        np.maximum.at(high, F[:, k], labels)
+    inside = (low == high) & (low >= 0)  # every face around the vertex in one plane
+    assert inside.sum() > 5000
+    diagonal = np.linalg.norm(V.max(0) - V.min(0))
+    assert np.percentile(roughness[inside], 99.9) <= 1.2e-3 * diagonal
