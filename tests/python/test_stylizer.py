@@ -423,6 +423,25 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 10
 
 
+def uniform_laplacian(D, F):
+    """Each row of D less the mean of its neighbours' rows (across the edges of F)."""
+    edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1), axis=0)
+    degree = np.bincount(edges.ravel(), minlength=len(D)).astype(float)
+    around = np.zeros_like(D)
+    np.add.at(around, edges[:, 0], D[edges[:, 1]])
+    np.add.at(around, edges[:, 1], D[edges[:, 0]])
+    return D - around / degree[:, None]
+
+
+def plane_interior(F, labels, n_vertices):
+    """Vertices whose faces all lie in one plane (label >= 0)."""
+    low, high = np.full(n_vertices, 1 << 30), np.full(n_vertices, -(1 << 30))
+    for k in range(3):
+        np.minimum.at(low, F[:, k], labels)
+        np.maximum.at(high, F[:, k], labels)
+    return (low == high) & (low >= 0)
+
+
 def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     """The main job (the built-in bust, the face template, `sculpted`): inside each plane the
     displacement stays smooth. With four anchor-correction weights per vertex, dimples showed
@@ -436,17 +455,8 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     s = lanteri.Stylizer(V, F, labels, landmarks)
     s.apply_look(lanteri.preset("sculpted"))
     D = np.array(s.update(), dtype=np.float64) - V
-    edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1), axis=0)
-    degree = np.bincount(edges.ravel(), minlength=len(V)).astype(float)
-    around = np.zeros_like(D)
-    np.add.at(around, edges[:, 0], D[edges[:, 1]])
-    np.add.at(around, edges[:, 1], D[edges[:, 0]])
-    roughness = np.linalg.norm(D - around / degree[:, None], axis=1)
-    low, high = np.full(len(V), 1 << 30), np.full(len(V), -(1 << 30))
-    for k in range(3):
-        np.minimum.at(low, F[:, k], labels)
-        np.maximum.at(high, F[:, k], labels)
-    inside = (low == high) & (low >= 0)  # every face around the vertex in one plane
+    roughness = np.linalg.norm(uniform_laplacian(D, F), axis=1)
+    inside = plane_interior(F, labels, len(V))
     assert inside.sum() > 5000
     diagonal = np.linalg.norm(V.max(0) - V.min(0))
     assert np.percentile(roughness[inside], 99.9) <= 1.2e-3 * diagonal
