@@ -479,6 +479,20 @@ def test_state_survives_save_and_reload(segmented, tmp_path):
     live.finish()
 
 
+def test_the_panel_starts_at_the_cores_defaults(segmented):
+    """Each global slider starts where the CLI and Python start, and is named, described and
+    bounded as the core's table says (an error names the slider the artist sees)."""
+    settings = segmented.lanteri
+    for c in lanteri.CONTROLS:
+        prop = settings.bl_rna.properties[c.name]
+        assert getattr(settings, c.name) == pytest.approx(c.default), c.name
+        assert prop.name == c.label and prop.description == c.tooltip, c.name
+        if c.kind == "float":
+            assert prop.hard_min == pytest.approx(c.min), c.name
+            assert prop.hard_max <= c.max and (prop.hard_max < c.max or not c.max_open), c.name
+            assert prop.soft_max > c.default, c.name
+
+
 def test_look_round_trip(segmented, tmp_path):
     settings = segmented.lanteri
     settings.exaggeration = 2.2
@@ -492,7 +506,9 @@ def test_look_round_trip(segmented, tmp_path):
     border = settings.borders[1]
     assert look["borders"] == [{"regions": [border.region, border.other], "exaggeration": 0.5}]
     assert look["regions"] == [{"region": 3, "planarize": pytest.approx(0.6)}]
-    assert look["vertex"] == pytest.approx(60.0) and look["lanteri_weight"] == pytest.approx(10.0)
+    defaults = {c.name: c.default for c in lanteri.CONTROLS}
+    assert look["vertex"] == pytest.approx(defaults["vertex"])
+    assert look["lanteri_weight"] == pytest.approx(defaults["lanteri_weight"])
     settings.exaggeration = 1.0
     settings.borders[1].exaggeration = 1.0
     settings.regions[3].use_planarize = False

@@ -12,11 +12,7 @@ import math
 
 from . import core
 from .meshio import LanteriError
-from .properties import find_border
-
-# Global controls, in the order the panel shows them (names of api.Stylizer.set_params).
-GLOBAL_KEYS = ("exaggeration", "planarize", "smoothing", "lanteri_weight", "vertex",
-               "planarity", "area", "edge", "normal")
+from .properties import GLOBAL_KEYS, find_border
 
 
 def shared_format():

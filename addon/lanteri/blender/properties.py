@@ -18,7 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from . import compat
+from . import compat, core
 
 LABEL_ATTRIBUTE = "lanteri_region"
 
@@ -31,6 +31,48 @@ SMOOTHING_MAX = 2.5
 
 def _redraw(self, context):
     compat.redraw_3d_views(context)
+
+
+# The global controls' names (api.Stylizer.set_params), in the order the panel shows them;
+# "lanteri" (on/off) besides.
+GLOBAL_KEYS = ("exaggeration", "planarize", "smoothing", "lanteri_weight", "vertex",
+               "planarity", "area", "edge", "normal")
+
+# What the panel adds to the core's table of global controls (core/look.h, the one home of
+# their defaults, ranges, labels and tooltips): slider ends, and how a slider behaves.
+SLIDER_LIMITS = {  # soft_max: where dragging a slider stops (typing goes on to the core's max)
+    "lanteri_weight": 400.0,
+    "vertex": 240.0,
+    "planarity": 10.0,
+    "area": 100.0,
+    "edge": 100.0,
+    "normal": 100.0,
+}
+SLIDER_OPTIONS = {
+    "exaggeration": {"update": _redraw},
+    "planarize": {"subtype": "FACTOR"},
+}
+
+
+def _global_control(c):
+    """The property of one of the core's global controls (``lanteri.CONTROLS``)."""
+    if c.kind == "bool":
+        return BoolProperty(name=c.label, description=c.tooltip, default=bool(c.default))
+    top = {"exaggeration": EXAGGERATION_MAX, "smoothing": SMOOTHING_MAX}.get(c.name, c.max)
+    options = dict(SLIDER_OPTIONS.get(c.name, {}))
+    if c.name in SLIDER_LIMITS:
+        options["soft_max"] = min(top, SLIDER_LIMITS[c.name])
+    return FloatProperty(name=c.label, description=c.tooltip, default=float(c.default),
+                         min=c.min, max=top, **options)
+
+
+def _global_controls():
+    """{name: property} for the core's global controls. Without the core (it failed to load:
+    the panel says why and nothing runs) the names still exist, so a .blend keeps its values."""
+    if core.api is None:
+        return {**{name: FloatProperty(name=name) for name in GLOBAL_KEYS},
+                "lanteri": BoolProperty(name="lanteri", default=True)}
+    return {c.name: _global_control(c) for c in core.package().CONTROLS}
 
 
 class LanteriBorderSettings(bpy.types.PropertyGroup):
@@ -132,69 +174,8 @@ class LanteriObjectSettings(bpy.types.PropertyGroup):
             min=0,
         ),
 
-        # Global stylization controls (paper Sec. 4.2-4.4)
-        "exaggeration": FloatProperty(
-            name="Exaggeration",
-            description="How much the angles between neighbouring planes are sharpened: "
-            "0 gives the scan back (lambda_d)",
-            default=1.0,
-            min=0.0,
-            max=EXAGGERATION_MAX,
-            update=_redraw,
-        ),
-        "planarize": FloatProperty(
-            name="Flatten",
-            description="How flat each plane is carved: 0 keeps its relief, 1 makes facets (mu)",
-            default=0.0,
-            min=0.0,
-            max=1.0,
-            subtype="FACTOR",
-        ),
-        "smoothing": FloatProperty(
-            name="Smoothing",
-            description="How soft the edges between planes are: 0 crisp, 1 as usual, "
-            "2 twice as wide (s)",
-            default=1.0,
-            min=0.0,
-            max=SMOOTHING_MAX,
-        ),
-        "lanteri": BoolProperty(
-            name="Keep Likeness",
-            description="Keep the measurements that make the person recognizable (eye spacing, "
-            "nose length, chin ...: Lanteri's calipers)",
-            default=True,
-        ),
-        "lanteri_weight": FloatProperty(
-            name="Likeness Weight",
-            description="How firmly the likeness measurements are kept (x lambda_v)",
-            default=10.0, min=0.0, soft_max=30.0, max=100.0,
-        ),
-        "vertex": FloatProperty(
-            name="Stiffness",
-            description="How firmly the planes keep their place: lower it for a stronger "
-            "exaggeration (lambda_v, paper default 60)",
-            default=60.0, min=1.0, soft_min=5.0, soft_max=120.0, max=1000.0,
-        ),
-        "planarity": FloatProperty(
-            name="Plane Rigidity",
-            description="How flat each plane stays while the angles open (lambda_f)",
-            default=1.0, min=0.0, soft_max=10.0, max=1000.0,
-        ),
-        "area": FloatProperty(
-            name="Keep Areas",
-            description="How firmly each plane keeps its area (lambda_a)",
-            default=10.0, min=0.0, soft_max=100.0, max=10000.0,
-        ),
-        "edge": FloatProperty(
-            name="Keep Edges",
-            description="How firmly the edges between planes keep their length (lambda_e)",
-            default=4.0, min=0.0, soft_max=100.0, max=10000.0,
-        ),
-        "normal": FloatProperty(
-            name="Keep Facing",
-            description="How firmly each plane keeps facing the same way (lambda_n)",
-            default=1.0, min=0.0, soft_max=100.0, max=10000.0,
-        ),
+        # Global stylization controls (paper Sec. 4.2-4.4), from the core's table
+        **_global_controls(),
 
         # Local controls, filled by Segment (one entry per border / region)
         "borders": CollectionProperty(type=LanteriBorderSettings),
