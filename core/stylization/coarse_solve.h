@@ -25,9 +25,11 @@ struct CoarseWeights {
   double normal = 1.0;        // lambda_n
   bool lanteri = true;        // Lanteri constraints on/off
   // Multiplies lambda_v in Eq. 11a-c. With the calibrated exaggeration (dihedral_gain) the
-  // paper's x1 lets the nine measurements drift ~7 % at lambda_d = 2.3 on ICT heads; x40 keeps
-  // them within 1 % (bench/bench_look.py).
-  double lanteri_weight = 60.0;
+  // paper's x1 lets the nine measurements drift ~7 % at lambda_d = 2.3 on ICT heads. x60 kept a
+  // 30k head within 0.6 %, but a 375k one drifted 1.19 % at 2.3 and 1.75 % at 2.9; x120 halves
+  // the drift (0.68 % and 1.06 % there) and leaves the look as it was: the planes open by the
+  // same angles within 0.1 degree (bench/bench_look.py).
+  double lanteri_weight = 120.0;
 };
 
 // The exaggeration slider's calibration: the weight of E_style's dihedral term for a slider
