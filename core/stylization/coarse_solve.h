@@ -26,10 +26,11 @@ struct CoarseWeights {
   bool lanteri = true;        // Lanteri constraints on/off
   // Multiplies lambda_v in Eq. 11a-c. With the calibrated exaggeration (dihedral_gain) the
   // paper's x1 lets the nine measurements drift ~7 % at lambda_d = 2.3 on ICT heads. x60 kept a
-  // 30k head within 0.6 %, but a 375k one drifted 1.19 % at 2.3 and 1.75 % at 2.9; x120 halves
-  // the drift (0.68 % and 1.06 % there) and leaves the look as it was: the planes open by the
-  // same angles within 0.1 degree (bench/bench_look.py).
-  double lanteri_weight = 120.0;
+  // 30k head within 0.6 %, but a 375k one drifted 1.19 % at 2.3 and 1.75 % at 2.9; x100 gives
+  // 0.79 % and 1.17 % there and leaves the look as it was (the planes open by the same angles
+  // within 0.2 degree, bench/bench_look.py). Not x120: on the 30k head at chord 0.1, x80 and
+  // x120 tip lambda_d = 2.3 into another minimum (9 degrees, 3-7 flips; x60 and x100: 7.6-7.7).
+  double lanteri_weight = 100.0;
 };
 
 // The exaggeration slider's calibration: the weight of E_style's dihedral term for a slider

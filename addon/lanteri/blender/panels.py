@@ -124,7 +124,7 @@ class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
         column.prop(settings, "lanteri", toggle=True, icon="CON_DISTLIMIT")
         sub = column.row(align=True)
         sub.active = settings.lanteri
-        sub.prop(settings, "lanteri_weight")
+        sub.prop(settings, "lanteri_weight", text="Strength")  # under Keep Proportions
         session = live.live_session()
         row = layout.row(align=True)
         row.scale_y = 1.4
