@@ -2,10 +2,15 @@
 
     blender -b --factory-startup --python bench/bench_blender_live.py -- [--quick] [--flatten]
     build/venv-bpy-4.5.15/bin/python bench/bench_blender_live.py [--quick] [--flatten]
+    xvfb-run -a -s "-screen 0 1600x900x24" blender --factory-startup \
+        --python bench/bench_blender_live.py -- [--quick] [--flatten]     # in a window
 
 For each mesh: segment (VSA, 24 planes) and set up once, then N slider changes, each timed from
 the property change to the new positions in what the viewport draws — the core's update, the
 shape key written, and the depsgraph evaluated (``view_layer.update()``), rasterization excluded.
+In a window on Blender before 4.2, a mesh of live.PREVIEW_MIN_VERTICES or more is dragged as
+Live drags it there: the core's positions filled into the preview's GPU buffer (preview.py) in
+place of the key, which is written (and evaluated) once, when the slider rests.
 Prints the median and the 95th percentile of each part, and updates per second at the median.
 The slider dragged is Exaggeration, or with --flatten Flatten (planarization, which the Lanteri
 constraints see, so it re-solves too).
@@ -74,7 +79,7 @@ def make_object(name, V, F):
 
 
 def bench(name, build):
-    from lanteri.blender import live
+    from lanteri.blender import live, preview
 
     V, F, landmarks = build()
     obj = make_object(name, V, F)
@@ -94,7 +99,9 @@ def bench(name, build):
     view_layer.update()
 
     runs = 10 if QUICK else 40
-    parts = {"core update": [], "write key": [], "evaluate": [], "total": []}
+    previews = session.previews()
+    parts = {"core update": [], "fill preview" if previews else "write key": [], "evaluate": [],
+             "total": []}
     for k in range(runs):
         step = ((k * 7) % runs) / runs  # a slider being dragged
         if FLATTEN:
@@ -105,14 +112,25 @@ def bench(name, build):
         session.apply_properties()
         session.update()
         t1 = time.perf_counter()
-        session.write_shape_key()
-        t2 = time.perf_counter()
-        view_layer.update()  # the depsgraph evaluates the object: what the viewport draws
-        t3 = time.perf_counter()
+        if previews:  # what the viewport draws: the preview's buffer; the key waits
+            preview.show(obj, session.positions, session.entry.data.F)
+            t3 = t2 = time.perf_counter()
+        else:
+            session.write_shape_key()
+            t2 = time.perf_counter()
+            view_layer.update()  # the depsgraph evaluates the object: what the viewport draws
+            t3 = time.perf_counter()
         parts["core update"].append(t1 - t0)
-        parts["write key"].append(t2 - t1)
+        parts["fill preview" if previews else "write key"].append(t2 - t1)
         parts["evaluate"].append(t3 - t2)
         parts["total"].append(t3 - t0)
+    settle = None
+    if previews:  # the slider rests: the key is written and the object shown again
+        t = time.perf_counter()
+        session._previewed = t
+        session.settle_preview()
+        view_layer.update()
+        settle = time.perf_counter() - t
     value_only = []
     block = obj.data.shape_keys.key_blocks[live.SHAPE_KEY_NAME]
     for k in range(runs // 2):
@@ -128,6 +146,8 @@ def bench(name, build):
     for part, values in parts.items():
         print(f"  {part:12s} median {statistics.median(values) * 1000:7.1f} ms   "
               f"p95 {percentile(values, 95) * 1000:7.1f} ms")
+    if settle is not None:
+        print(f"  when the slider rests: key written and evaluated in {settle * 1000:.1f} ms")
     print(f"  (a shape key value change alone evaluates in median "
           f"{statistics.median(value_only) * 1000:.1f} ms)")
     median = statistics.median(parts["total"])
@@ -147,5 +167,23 @@ def run(bench_one, sizes=("30k", "375k")):
         lanteri.unregister()
 
 
+def in_window():
+    """Once the window is up (a startup script runs before it): the bench, then quit."""
+    try:
+        for obj in list(bpy.data.objects):
+            bpy.data.objects.remove(obj)
+        lanteri.register()
+        try:
+            for name, build in meshes(("30k", "375k")).items():
+                bench(name, build)
+        finally:
+            lanteri.unregister()
+    finally:
+        bpy.ops.wm.quit_blender()
+
+
 if __name__ == "__main__":
-    run(bench)
+    if bpy.app.background:
+        run(bench)
+    else:
+        bpy.app.timers.register(in_window, first_interval=1.0)

@@ -244,6 +244,58 @@ def test_live_writes_the_shape_key_and_never_the_base_mesh(segmented):
     assert coords(segmented.data).tobytes() == base_bytes
 
 
+def test_a_previewed_drag_writes_the_key_when_the_slider_rests(segmented, monkeypatch):
+    """Where a drag is drawn as a preview (Blender before 4.2 in a window, big meshes), ticks
+    leave the key alone while the slider moves; it is written once the slider rests, at Enter,
+    and before a save; Esc puts back the key as it was. (The gpu side stands in here: background
+    Blender draws nothing; tests/gui draws it.)"""
+    from lanteri.blender import live, preview
+
+    shown = []
+    monkeypatch.setattr(preview, "available", lambda: True)
+    monkeypatch.setattr(preview, "show", lambda obj, p, t: shown.append(p.copy()))
+    monkeypatch.setattr(live, "PREVIEW_MIN_VERTICES", 0)
+    session = start_live(segmented)  # the set-up's first update writes the key at once
+    before = key_coords(segmented, "Lanteri").copy()
+    np.testing.assert_array_equal(before.reshape(-1, 3), session.positions)
+
+    segmented.lanteri.exaggeration = 2.5  # the slider moves: a preview, the key unchanged
+    assert session.tick() and len(shown) == 1
+    np.testing.assert_array_equal(shown[-1], session.positions)
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri"), before)
+    assert not session.tick()  # at rest, but not long enough yet
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri"), before)
+    monkeypatch.setattr(live, "PREVIEW_REST", 0.0)
+    assert session.tick()  # rested: the key is written
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri").reshape(-1, 3),
+                                  session.positions)
+    written = key_coords(segmented, "Lanteri").copy()
+
+    segmented.lanteri.exaggeration = 2.0  # a save mid-drag writes the key first
+    monkeypatch.setattr(live, "PREVIEW_REST", 10.0)
+    assert session.tick()
+    preview._on_save_pre()
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri").reshape(-1, 3),
+                                  session.positions)
+
+    segmented.lanteri.exaggeration = 1.5  # Esc mid-drag: the key and sliders as before Live
+    assert session.tick()
+    session.cancel()
+    set_live_session(None)
+    assert segmented.lanteri.exaggeration == pytest.approx(1.0)
+    assert segmented.data.shape_keys is None or "Lanteri" not in segmented.data.shape_keys.key_blocks
+    assert np.abs(written - before).max() > 0
+
+    segmented.lanteri.exaggeration = 2.5  # Enter mid-drag keeps what the preview showed
+    session = start_live(segmented)
+    segmented.lanteri.exaggeration = 1.2
+    assert session.tick()
+    session.finish()
+    set_live_session(None)
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri").reshape(-1, 3),
+                                  session.positions)
+
+
 def test_exaggeration_zero_is_the_identity(segmented):
     segmented.lanteri.exaggeration = 0.0
     start_live(segmented)

@@ -148,6 +148,63 @@ def test_live_in_a_window(blender):
     print(f"\nscreenshots in {SHOTS}")
 
 
+PREVIEW_STATE = """
+from lanteri.blender import live, preview
+obj = bpy.data.objects[NAME]
+block = obj.data.shape_keys.key_blocks["Lanteri"]
+co = np.empty(3 * len(block.data), np.float32)
+block.data.foreach_get("co", co)
+session = live.live_session()
+result = {"previewing": preview.active(obj.name), "visible": obj.visible_get(),
+          "written": session is not None and session.positions is not None
+          and bool(np.array_equal(co, session.positions.ravel()))}
+"""
+
+
+def test_a_drag_on_a_big_mesh_is_drawn_as_a_preview(blender):
+    """Where shape keys evaluate slowly (Blender before 4.2), a drag on a big mesh is drawn from
+    the core's output, with the object hidden, and the key is written once the slider rests;
+    Esc mid-drag shows the object again with the key as it was."""
+    s = blender
+    if not s.call("from lanteri.blender import preview\nresult = preview.available()"):
+        pytest.skip("this Blender evaluates shape keys fast: no preview")
+    s.call(SETUP)
+    name = s.state()["object"]
+    check = PREVIEW_STATE.replace("NAME", repr(name))
+    # the test head is small, and the slider rests 1.5 s here so the preview can be looked at
+    s.call("from lanteri.blender import live\n"
+           "live.PREVIEW_MIN_VERTICES, live.PREVIEW_REST = 0, 1.5\nresult = 1")
+    try:
+        open_lanteri_tab(s)
+        f3(s, "Stylize Live")
+        wait_for(s, lambda st: st["live"] and "Lanteri" in st["keys"])
+        s.pause(2.0)  # the first update's preview settles
+        assert s.call(check) == {"previewing": False, "visible": True, "written": True}
+        ticks = s.state()["ticks"]
+        s.call("bpy.context.active_object.lanteri.exaggeration = 2.5\nresult = 1")
+        wait_for(s, lambda st: st["ticks"] > ticks)
+        assert s.call(check) == {"previewing": True, "visible": False, "written": False}
+        s.pause(0.3)
+        s.screenshot(os.path.join(SHOTS, "preview.png"))
+        s.pause(2.0)  # the slider rests: the key is written, the object shown
+        assert s.call(check) == {"previewing": False, "visible": True, "written": True}
+        s.pause(0.3)
+        s.screenshot(os.path.join(SHOTS, "preview_settled.png"))
+
+        s.call("bpy.context.active_object.lanteri.exaggeration = 1.5\nresult = 1")
+        wait_for(s, lambda st: st["ticks"] > ticks + 1)
+        assert s.call(check)["previewing"]
+        s.move(*s.viewport_point())
+        s.key("Escape")  # mid-drag: the object comes back, with the keys as they were
+        state = wait_for(s, lambda st: not st["live"])
+        assert state["keys"] == [] and state["exaggeration"] == pytest.approx(1.0)
+        assert s.call(f"result = bpy.data.objects[{name!r}].visible_get()")
+        assert not s.call("from lanteri.blender import preview\nresult = preview.active()")
+    finally:
+        s.call("from lanteri.blender import live\n"
+               "live.PREVIEW_MIN_VERTICES, live.PREVIEW_REST = 100_000, 0.15\nresult = 1")
+
+
 def slider(s, name, value):
     """What moving a slider of the sidebar does: set the property and push an undo step (the UI
     calls the same ED_undo_push as ``ed.undo_push``)."""

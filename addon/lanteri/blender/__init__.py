@@ -10,6 +10,7 @@
     undo        one undo step per Live session
     operators   add head, segment, stylize (live or once), borders, looks, before/after
     overlay     borders, anchors and plane colours drawn in the viewport (gpu module)
+    preview     a drag on a big mesh drawn from the core's output, where shape keys are slow
     turntable   a camera orbit and lights, rendering a before/after turntable (scene level)
     panels      the sidebar tab "Lanteri"; menus: Object > Lanteri, Add > Mesh
     compat      every Blender-version difference
@@ -17,7 +18,8 @@
 
 import bpy
 
-from . import live, menus, operators, overlay, panels, properties, support, turntable, undo
+from . import (live, menus, operators, overlay, panels, preview, properties, support,
+               turntable, undo)
 
 CLASSES = (properties.CLASSES + turntable.PROPERTY_CLASSES + operators.CLASSES + support.CLASSES
            + turntable.CLASSES + menus.CLASSES + panels.CLASSES + turntable.PANEL_CLASSES)
@@ -37,6 +39,7 @@ def _end_live_session():
     undo.release()
     live.forget()
     overlay.forget()
+    preview.forget()
 
 
 @bpy.app.handlers.persistent
@@ -65,6 +68,7 @@ def register():
     properties.register()
     turntable.register()
     menus.register()
+    preview.register()  # before the overlay: its borders draw on top of the preview
     overlay.register()
     for name, handler in _HANDLERS:
         getattr(bpy.app.handlers, name).append(handler)
@@ -77,6 +81,7 @@ def unregister():
             handlers.remove(handler)
     _end_live_session()
     overlay.unregister()
+    preview.unregister()
     menus.unregister()
     turntable.unregister()
     properties.unregister()

@@ -16,6 +16,11 @@ VERSION = bpy.app.version
 FACE_SET_ATTRIBUTE = ".sculpt_face_set"
 FACE_SETS_SHOWN_IN_SCULPT = VERSION >= (3, 5, 0)
 
+# Blender before 4.2 evaluates a shape key on a big mesh slowly (about 100 ms after each write at
+# 375k vertices in 3.4; 4.5 takes a third of that): there Live draws a drag through the gpu module
+# (preview.py) and writes the key when the sliders rest.
+SLOW_SHAPE_KEYS = VERSION < (4, 2, 0)
+
 # gpu.shader.from_builtin names: 3.x prefixes "3D_"; 4.0 dropped the prefixed names.
 _SHADER_NAMES = {
     "UNIFORM_COLOR": ("UNIFORM_COLOR", "3D_UNIFORM_COLOR"),
@@ -45,6 +50,42 @@ def builtin_shader(name):
         _shader_cache[name] = shader
         return shader
     raise error
+
+
+# The live preview's shader: flat faces (normals from the screen-space derivatives of the
+# position, so no normals are uploaded per update) lit by a headlight, as Solid shading does.
+_LIT_VERTEX = """
+uniform mat4 ModelViewProjectionMatrix;
+uniform mat4 ModelMatrix;
+in vec3 pos;
+out vec3 world;
+void main()
+{
+  world = (ModelMatrix * vec4(pos, 1.0)).xyz;
+  gl_Position = ModelViewProjectionMatrix * vec4(pos, 1.0);
+}
+"""
+_LIT_FRAGMENT = """
+uniform vec3 light;
+uniform vec3 color;
+in vec3 world;
+out vec4 fragColor;
+void main()
+{
+  vec3 n = normalize(cross(dFdx(world), dFdy(world)));
+  fragColor = vec4(color * (0.15 + 0.6 * abs(dot(n, light))), 1.0);
+}
+"""
+
+
+def lit_shader():
+    """The live preview's shader (used before 4.2 only, where ``gpu.types.GPUShader`` still
+    takes GLSL sources)."""
+    import gpu
+
+    if "lit" not in _shader_cache:
+        _shader_cache["lit"] = gpu.types.GPUShader(_LIT_VERTEX, _LIT_FRAGMENT)
+    return _shader_cache["lit"]
 
 
 def clear_shader_cache():

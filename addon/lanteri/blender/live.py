@@ -14,7 +14,7 @@ import time
 import bpy
 import numpy as np
 
-from . import compat, core, looks, meshio
+from . import compat, core, looks, meshio, preview
 from .meshio import LanteriError, crc
 
 SHAPE_KEY_NAME = "Lanteri"
@@ -24,6 +24,10 @@ TOPOLOGY_CHANGED = ("The mesh's faces changed since it was segmented (a sculpt k
                     "edit of its topology does not): press Segment into Planes again.")
 NOT_SEGMENTED = "No planes yet: press Segment into Planes first."
 IDLE_CHECK_TICKS = 15  # while the sliders rest, every 15th tick checks the base mesh
+# Where Blender evaluates shape keys slowly (compat.SLOW_SHAPE_KEYS), a drag on a mesh this big
+# is drawn as a preview (preview.py) and the key written once the sliders rest this long.
+PREVIEW_MIN_VERTICES = 100_000
+PREVIEW_REST = 0.15  # seconds
 
 
 # --------------------------------------------------------------------------------------------
@@ -288,6 +292,7 @@ class LiveSession:
         self._mode = "OBJECT"
         self.timer = None  # the modal operator's event timer
         self._idle_ticks = 0
+        self._previewed = None  # when the last preview was drawn (the key is not written yet)
 
     # -- finding the object again
     def _find_object(self):
@@ -419,6 +424,22 @@ class LiveSession:
         self._written = True
         compat.tag_shape_changed(obj)
 
+    def previews(self):
+        """True when a tick draws a preview instead of writing the key (preview.py)."""
+        return (preview.available() and self.positions is not None
+                and len(self.positions) >= PREVIEW_MIN_VERTICES)
+
+    def settle_preview(self):
+        """Writes the key a preview stands for, and shows the object again."""
+        if self._previewed is None:
+            return
+        self._previewed = None
+        try:
+            if self.positions is not None:
+                self.write_shape_key()
+        finally:
+            preview.stop()
+
     def check_after_mode_change(self, obj):
         """Back in Object Mode after Edit or Sculpt Mode: what changed? Returns a SetupRequest
         when the base mesh was sculpted (the set-up must be rebuilt), else None. A sculpt on the
@@ -448,6 +469,7 @@ class LiveSession:
         ``adopt``), without it the set-up is rebuilt here and now."""
         obj = self.object
         if obj.mode != "OBJECT":
+            self.settle_preview()
             self._mode = obj.mode
             return False
         settings = obj.lanteri
@@ -469,10 +491,17 @@ class LiveSession:
                 self.adopt(request.build(), request.reason)
         start = time.perf_counter()
         if not self.apply_properties():
+            if self._previewed is not None and start - self._previewed >= PREVIEW_REST:
+                self.settle_preview()
+                return True
             return False
         self._idle_ticks = 0
         self.update()
-        self.write_shape_key()
+        if self.previews():
+            preview.show(obj, self.positions, self.entry.data.F)
+            self._previewed = time.perf_counter()
+        else:
+            self.write_shape_key()
         self.ticks += 1
         self.last_tick_seconds = time.perf_counter() - start
         return True
@@ -487,6 +516,8 @@ class LiveSession:
 
     def cancel(self):
         """Puts the shape keys and the sliders back as they were before ``start()``."""
+        self._previewed = None
+        preview.stop()
         backup, self._backup = self._backup, None
         sliders, self._sliders = self._sliders, None
         self.positions = None
@@ -510,6 +541,11 @@ class LiveSession:
         on the key)."""
         import json
 
+        try:
+            self.settle_preview()
+        except LanteriError:  # the object is gone
+            self._previewed = None
+            preview.stop()
         self._backup = None
         self._sliders = None
         try:
@@ -531,6 +567,8 @@ class LiveSession:
 
     def abandon(self):
         """Ends without touching anything (an undo is about to replace the data)."""
+        self._previewed = None
+        preview.stop()
         self._backup = None
         self._sliders = None
 

@@ -13,7 +13,7 @@ selected border is drawn highlighted.
 import bpy
 import numpy as np
 
-from . import compat, live, properties
+from . import compat, live, preview, properties
 
 BORDER_COLOR = (0.05, 0.05, 0.05, 0.85)
 SELECTED_COLOR = (1.0, 0.15, 0.6, 1.0)  # not the orange of Blender's selection outline
@@ -132,7 +132,7 @@ def draw():
 
 
 def _draw(context):
-    obj = context.active_object
+    obj = context.active_object or preview.previewed_object()  # hidden while a drag previews
     if obj is None or obj.type != "MESH" or not obj.lanteri.show_overlay:
         return
     settings = obj.lanteri

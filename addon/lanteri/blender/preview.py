@@ -1,0 +1,143 @@
+"""The stylized surface drawn straight from the core's output while a slider is dragged.
+
+Blender before 4.2 evaluates a shape key on a big mesh slowly: at 375k vertices, 3.4 takes about
+100 ms to evaluate the key after each write, so a drag ran at 5-6 updates/s whatever the core
+did. There, while a slider moves, Live hides the object and draws the core's float32 positions
+through the ``gpu`` module (one vertex buffer filled per update, the triangles' index buffer
+kept), lit by a headlight like the Solid shading; once the sliders rest (``live.PREVIEW_REST``
+seconds), or at Enter, the shape key is written and the object shown again. Blender 4.2 and
+later, small meshes and background runs write the key at every update.
+
+One POST_VIEW draw handler, added by ``register()`` (before the overlay's, so the borders draw on
+top) and removed by ``unregister()``; ``stop()`` shows the object again, and is called by every
+way a live session ends (Enter, Esc, undo, a new file, disabling the add-on) and before a save.
+"""
+
+import bpy
+
+from . import compat
+
+COLOR = (0.8, 0.8, 0.8)  # the Solid shading's default material grey
+
+_handle = None
+_state = {}  # "object": name, "batch", "triangles": (id, index buffer), "hidden": bool
+_failed = [False]
+
+
+def available():
+    """True where a preview can be drawn: a window (not a background run) and a Blender whose
+    shape keys are slow to evaluate."""
+    return compat.SLOW_SHAPE_KEYS and not bpy.app.background and _handle is not None
+
+
+def active(name=None):
+    """True while a preview is drawn (for object ``name``, if given)."""
+    return "batch" in _state and (name is None or _state.get("object") == name)
+
+
+def previewed_object():
+    """The object whose drag is drawn (hidden meanwhile), or None."""
+    return bpy.data.objects.get(_state["object"]) if active() else None
+
+
+def show(obj, positions, triangles):
+    """Draws ``positions`` (#V by 3 float32, object space) over ``triangles`` (#T by 3) in place
+    of ``obj`` until ``stop()``."""
+    import gpu
+
+    if _state.get("object") != obj.name:
+        stop()
+        _state["object"] = obj.name
+    cached = _state.get("triangles")
+    if cached is None or cached[0] is not triangles:
+        _state["triangles"] = (triangles, gpu.types.GPUIndexBuf(type="TRIS", seq=triangles))
+    fmt = gpu.types.GPUVertFormat()
+    fmt.attr_add(id="pos", comp_type="F32", len=3, fetch_mode="FLOAT")
+    vbo = gpu.types.GPUVertBuf(fmt, len(positions))
+    vbo.attr_fill("pos", positions)
+    _state["batch"] = gpu.types.GPUBatch(type="TRIS", buf=vbo, elem=_state["triangles"][1])
+    if not _state.get("hidden"):
+        _state["hidden"] = obj.visible_get()
+        if _state["hidden"]:
+            obj.hide_set(True)
+
+
+def stop():
+    """Ends the preview: the object is shown again (if the preview hid it)."""
+    name, hidden = _state.pop("object", None), _state.pop("hidden", False)
+    _state.pop("batch", None)
+    obj = bpy.data.objects.get(name) if name else None
+    if obj is not None and hidden:
+        try:
+            obj.hide_set(False)
+        except RuntimeError:  # no longer in the view layer
+            pass
+
+
+def forget():
+    """Drops the kept index buffer too (a new file, or the add-on disabled)."""
+    stop()
+    _state.clear()
+
+
+def draw():
+    try:
+        _draw(bpy.context)
+    except Exception as error:  # a broken preview must not spam or take the viewport down
+        if not _failed[0]:
+            _failed[0] = True
+            print(f"Lanteri: the live preview could not be drawn: {error}")
+
+
+def _draw(context):
+    batch = _state.get("batch")
+    obj = bpy.data.objects.get(_state.get("object", ""))
+    if batch is None or obj is None or context.region_data is None:
+        return
+    import gpu
+
+    shader = compat.lit_shader()
+    view = context.region_data
+    light = view.view_matrix.inverted().col[2].xyz.normalized()  # toward the viewer
+    gpu.state.depth_test_set("LESS_EQUAL")
+    gpu.state.depth_mask_set(True)
+    try:
+        shader.bind()
+        shader.uniform_float("ModelViewProjectionMatrix", view.perspective_matrix @ obj.matrix_world)
+        shader.uniform_float("ModelMatrix", obj.matrix_world)
+        shader.uniform_float("light", light)
+        shader.uniform_float("color", COLOR)
+        batch.draw(shader)
+    finally:
+        gpu.state.depth_mask_set(False)
+        gpu.state.depth_test_set("NONE")
+
+
+@bpy.app.handlers.persistent
+def _on_save_pre(*_args):
+    """A save while a drag is previewed: the file gets the object shown and the key written."""
+    from . import live
+
+    session = live.live_session()
+    if session is not None:
+        session.settle_preview()
+    stop()
+
+
+def register():
+    global _handle
+    if _handle is None and not bpy.app.background and compat.SLOW_SHAPE_KEYS:
+        _handle = bpy.types.SpaceView3D.draw_handler_add(draw, (), "WINDOW", "POST_VIEW")
+    if _on_save_pre not in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.append(_on_save_pre)
+    _failed[0] = False
+
+
+def unregister():
+    global _handle
+    forget()
+    if _handle is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_handle, "WINDOW")
+        _handle = None
+    if _on_save_pre in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.remove(_on_save_pre)
