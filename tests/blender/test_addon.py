@@ -296,6 +296,19 @@ def test_a_previewed_drag_writes_the_key_when_the_slider_rests(segmented, monkey
                                   session.positions)
 
 
+def test_the_preview_shows_the_object_again_as_it_was(segmented):
+    """Hidden while its drag is previewed, the object comes back visible and selected."""
+    from lanteri.blender import preview
+
+    segmented.select_set(True)
+    preview.hide(segmented)
+    preview.hide(segmented)  # every update of the drag: still one hiding
+    assert not segmented.visible_get()
+    preview.stop()
+    assert segmented.visible_get() and segmented.select_get()
+    assert bpy.context.view_layer.objects.active == segmented
+
+
 def test_exaggeration_zero_is_the_identity(segmented):
     segmented.lanteri.exaggeration = 0.0
     start_live(segmented)

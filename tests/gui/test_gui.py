@@ -156,6 +156,7 @@ co = np.empty(3 * len(block.data), np.float32)
 block.data.foreach_get("co", co)
 session = live.live_session()
 result = {"previewing": preview.active(obj.name), "visible": obj.visible_get(),
+          "selected": obj.select_get(),
           "written": session is not None and session.positions is not None
           and bool(np.array_equal(co, session.positions.ravel()))}
 """
@@ -179,15 +180,18 @@ def test_a_drag_on_a_big_mesh_is_drawn_as_a_preview(blender):
         f3(s, "Stylize Live")
         wait_for(s, lambda st: st["live"] and "Lanteri" in st["keys"])
         s.pause(2.0)  # the first update's preview settles
-        assert s.call(check) == {"previewing": False, "visible": True, "written": True}
+        assert s.call(check) == {"previewing": False, "visible": True, "selected": True,
+                                 "written": True}
         ticks = s.state()["ticks"]
         s.call("bpy.context.active_object.lanteri.exaggeration = 2.5\nresult = 1")
         wait_for(s, lambda st: st["ticks"] > ticks)
-        assert s.call(check) == {"previewing": True, "visible": False, "written": False}
+        assert s.call(check) == {"previewing": True, "visible": False, "selected": False,
+                                 "written": False}
         s.pause(0.3)
         s.screenshot(os.path.join(SHOTS, "preview.png"))
-        s.pause(2.0)  # the slider rests: the key is written, the object shown
-        assert s.call(check) == {"previewing": False, "visible": True, "written": True}
+        s.pause(2.0)  # the slider rests: the key is written, the object shown and selected
+        assert s.call(check) == {"previewing": False, "visible": True, "selected": True,
+                                 "written": True}
         s.pause(0.3)
         s.screenshot(os.path.join(SHOTS, "preview_settled.png"))
 

@@ -56,20 +56,29 @@ def show(obj, positions, triangles):
     vbo = gpu.types.GPUVertBuf(fmt, len(positions))
     vbo.attr_fill("pos", positions)
     _state["batch"] = gpu.types.GPUBatch(type="TRIS", buf=vbo, elem=_state["triangles"][1])
-    if not _state.get("hidden"):
-        _state["hidden"] = obj.visible_get()
+    hide(obj)
+
+
+def hide(obj):
+    """Hides ``obj`` while its preview is drawn (once), remembering whether it was selected:
+    hiding deselects, showing does not select again."""
+    _state["object"] = obj.name
+    if "hidden" not in _state:
+        _state["hidden"], _state["selected"] = obj.visible_get(), obj.select_get()
         if _state["hidden"]:
             obj.hide_set(True)
 
 
 def stop():
-    """Ends the preview: the object is shown again (if the preview hid it)."""
+    """Ends the preview: the object is shown again (if the preview hid it), selected if it was."""
     name, hidden = _state.pop("object", None), _state.pop("hidden", False)
+    selected = _state.pop("selected", False)
     _state.pop("batch", None)
     obj = bpy.data.objects.get(name) if name else None
     if obj is not None and hidden:
         try:
             obj.hide_set(False)
+            obj.select_set(selected)
         except RuntimeError:  # no longer in the view layer
             pass
 
