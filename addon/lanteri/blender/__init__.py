@@ -68,7 +68,7 @@ def register():
     properties.register()
     turntable.register()
     menus.register()
-    preview.register()  # before the overlay: its borders draw on top of the preview
+    preview.register()
     overlay.register()
     for name, handler in _HANDLERS:
         getattr(bpy.app.handlers, name).append(handler)

@@ -7,7 +7,8 @@ POST_VIEW draw handler and one depsgraph handler, added by ``register()`` and re
 ``unregister()``. The overlay is drawn on the evaluated mesh (shape keys, the kept result,
 deforming modifiers; with a Subdivision modifier on its first #V vertices, which are the original
 vertices moved to the limit surface), or at the live positions while a session runs. The
-selected border is drawn highlighted.
+selected border is drawn highlighted. The same draw handler draws the live preview first
+(preview.py), so the borders draw on top of it.
 """
 
 import bpy
@@ -124,11 +125,12 @@ def _draw_lines(batch, color, width, region):
 
 def draw():
     try:
+        preview.draw(bpy.context)  # first: the borders draw on top of it
         _draw(bpy.context)
     except Exception as error:  # a broken overlay must not spam or take the viewport down
         if not _failed[0]:
             _failed[0] = True
-            print(f"Lanteri: the border overlay could not be drawn: {error}")
+            print(f"Lanteri: the overlay or the live preview could not be drawn: {error}")
 
 
 def _draw(context):

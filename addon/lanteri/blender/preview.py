@@ -8,9 +8,9 @@ kept), lit by a headlight like the Solid shading; once the sliders rest (``live.
 seconds), or at Enter, the shape key is written and the object shown again. Blender 4.2 and
 later, small meshes and background runs write the key at every update.
 
-One POST_VIEW draw handler, added by ``register()`` (before the overlay's, so the borders draw on
-top) and removed by ``unregister()``; ``stop()`` shows the object again, and is called by every
-way a live session ends (Enter, Esc, undo, a new file, disabling the add-on) and before a save.
+Drawn by the overlay's draw handler (overlay.py), first, so the borders draw on top.
+``stop()`` shows the object again, and is called by every way a live session ends (Enter, Esc,
+undo, a new file, disabling the add-on) and before a save (``register()`` adds that handler).
 """
 
 import bpy
@@ -19,15 +19,14 @@ from . import compat
 
 COLOR = (0.8, 0.8, 0.8)  # the Solid shading's default material grey
 
-_handle = None
-_state = {}  # "object": name, "batch", "triangles": (id, index buffer), "hidden": bool
-_failed = [False]
+_registered = [False]
+_state = {}  # "object": name, "batch", "triangles": (array, index buffer), "hidden", "selected"
 
 
 def available():
     """True where a preview can be drawn: a window (not a background run) and a Blender whose
     shape keys are slow to evaluate."""
-    return compat.SLOW_SHAPE_KEYS and not bpy.app.background and _handle is not None
+    return compat.SLOW_SHAPE_KEYS and not bpy.app.background and _registered[0]
 
 
 def active(name=None):
@@ -89,16 +88,8 @@ def forget():
     _state.clear()
 
 
-def draw():
-    try:
-        _draw(bpy.context)
-    except Exception as error:  # a broken preview must not spam or take the viewport down
-        if not _failed[0]:
-            _failed[0] = True
-            print(f"Lanteri: the live preview could not be drawn: {error}")
-
-
-def _draw(context):
+def draw(context):
+    """Draws the preview, if one is shown (called by the overlay's draw handler)."""
     batch = _state.get("batch")
     obj = bpy.data.objects.get(_state.get("object", ""))
     if batch is None or obj is None or context.region_data is None:
@@ -134,19 +125,13 @@ def _on_save_pre(*_args):
 
 
 def register():
-    global _handle
-    if _handle is None and not bpy.app.background and compat.SLOW_SHAPE_KEYS:
-        _handle = bpy.types.SpaceView3D.draw_handler_add(draw, (), "WINDOW", "POST_VIEW")
+    _registered[0] = True
     if _on_save_pre not in bpy.app.handlers.save_pre:
         bpy.app.handlers.save_pre.append(_on_save_pre)
-    _failed[0] = False
 
 
 def unregister():
-    global _handle
     forget()
-    if _handle is not None:
-        bpy.types.SpaceView3D.draw_handler_remove(_handle, "WINDOW")
-        _handle = None
+    _registered[0] = False
     if _on_save_pre in bpy.app.handlers.save_pre:
         bpy.app.handlers.save_pre.remove(_on_save_pre)
