@@ -79,7 +79,7 @@ def make_object(name, V, F):
 
 
 def bench(name, build):
-    from lanteri.blender import live, preview
+    from lanteri.blender import live
 
     V, F, landmarks = build()
     obj = make_object(name, V, F)
@@ -113,7 +113,7 @@ def bench(name, build):
         session.update()
         t1 = time.perf_counter()
         if previews:  # what the viewport draws: the preview's buffer; the key waits
-            preview.show(obj, session.positions, session.entry.data.F)
+            session.show_preview()
             t3 = t2 = time.perf_counter()
         else:
             session.write_shape_key()
@@ -127,7 +127,6 @@ def bench(name, build):
     settle = None
     if previews:  # the slider rests: the key is written and the object shown again
         t = time.perf_counter()
-        session._previewed = t
         session.settle_preview()
         view_layer.update()
         settle = time.perf_counter() - t

@@ -429,6 +429,11 @@ class LiveSession:
         return (preview.available() and self.positions is not None
                 and len(self.positions) >= PREVIEW_MIN_VERTICES)
 
+    def show_preview(self):
+        """Draws the last update as a preview; the key waits for settle_preview()."""
+        preview.show(self.object, self.positions, self.entry.data.F)
+        self._previewed = time.perf_counter()
+
     def settle_preview(self):
         """Writes the key a preview stands for, and shows the object again."""
         if self._previewed is None:
@@ -439,6 +444,11 @@ class LiveSession:
                 self.write_shape_key()
         finally:
             preview.stop()
+
+    def drop_preview(self):
+        """Ends a preview without writing the key it stands for."""
+        self._previewed = None
+        preview.stop()
 
     def check_after_mode_change(self, obj):
         """Back in Object Mode after Edit or Sculpt Mode: what changed? Returns a SetupRequest
@@ -498,8 +508,7 @@ class LiveSession:
         self._idle_ticks = 0
         self.update()
         if self.previews():
-            preview.show(obj, self.positions, self.entry.data.F)
-            self._previewed = time.perf_counter()
+            self.show_preview()
         else:
             self.write_shape_key()
         self.ticks += 1
@@ -516,8 +525,7 @@ class LiveSession:
 
     def cancel(self):
         """Puts the shape keys and the sliders back as they were before ``start()``."""
-        self._previewed = None
-        preview.stop()
+        self.drop_preview()
         backup, self._backup = self._backup, None
         sliders, self._sliders = self._sliders, None
         self.positions = None
@@ -543,9 +551,8 @@ class LiveSession:
 
         try:
             self.settle_preview()
-        except LanteriError:  # the object is gone
-            self._previewed = None
-            preview.stop()
+        except LanteriError:  # the object is gone (settle_preview ended the preview)
+            pass
         self._backup = None
         self._sliders = None
         try:
@@ -567,8 +574,7 @@ class LiveSession:
 
     def abandon(self):
         """Ends without touching anything (an undo is about to replace the data)."""
-        self._previewed = None
-        preview.stop()
+        self.drop_preview()
         self._backup = None
         self._sliders = None
 

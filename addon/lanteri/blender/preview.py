@@ -45,8 +45,7 @@ def show(obj, positions, triangles):
     import gpu
 
     if _state.get("object") != obj.name:
-        stop()
-        _state["object"] = obj.name
+        stop()  # another object's preview
     cached = _state.get("triangles")
     if cached is None or cached[0] is not triangles:
         _state["triangles"] = (triangles, gpu.types.GPUIndexBuf(type="TRIS", seq=triangles))
