@@ -94,8 +94,12 @@ def test_cutting_off_the_back_of_the_head_leaves_the_face_where_it_was():
     assert max(moved_mm.values()) <= 4.0, moved_mm  # 2.7 now
 
 
-def test_planes_mirror_on_a_symmetric_head():
-    V, F, _ = shared_or_skip(face_scans.face_scan, 0, 12000, tilt=0.0, identity_scale=0.0)
+@pytest.mark.parametrize("n_vertices, worst", [(12000, 0.8), (100000, 0.9)])
+def test_planes_mirror_on_a_symmetric_head(n_vertices, worst):
+    """Every left/right pair within 10% of each other's area (the issue's target) at 100k, a scan's
+    usual resolution: 0.97 / 0.95 at the worst pair on seeds 0 / 1. A 12k scan has few triangles
+    to a small plane (a nose wing), so its random triangulation shows: 0.83 / 0.79 there."""
+    V, F, _ = shared_or_skip(face_scans.face_scan, 0, n_vertices, tilt=0.0, identity_scale=0.0)
     r = lanteri.fit_template(V, F)
     labels = np.asarray(r.labels)
     area = np.bincount(labels[labels >= 0], weights=face_scans.face_area(V, F)[labels >= 0],
@@ -106,9 +110,8 @@ def test_planes_mirror_on_a_symmetric_head():
         if name.endswith("_l"):
             j = names.index(name[:-2] + "_r")
             ratios[name[:-2]] = min(area[i], area[j]) / max(area[i], area[j])
-    # The issue asks for every pair within 10%; the small nose wings come to 17% here.
-    assert np.median(list(ratios.values())) >= 0.9, ratios
-    assert min(ratios.values()) >= 0.8, ratios
+    assert np.median(list(ratios.values())) >= 0.95, ratios
+    assert min(ratios.values()) >= worst, ratios
 
 
 def test_user_landmarks_align_a_scan_with_unknown_axes():
