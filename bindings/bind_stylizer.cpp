@@ -98,23 +98,28 @@ void bind_stylizer(py::module_& m) {
             s.set_region(r, planarize.value_or(std::nan("")));
           },
           py::arg("r"), py::arg("planarize") = py::none())
-      .def("update",
-           [](py::object self) {
-             Stylizer& s = checked(self);
-             const MatrixX3f* out;
-             {
-               UpdatingScope updating(s);  // outlives the release: cleared with the GIL held
-               py::gil_scoped_release release;
-               out = &s.update();
-             }
-             // A read-only view of the Stylizer's own buffer, rewritten by the next update().
-             py::array_t<float> view({out->rows(), Eigen::Index(3)},
-                                     {Eigen::Index(3 * sizeof(float)), Eigen::Index(sizeof(float))},
-                                     out->data(), self);
-             py::detail::array_proxy(view.ptr())->flags &=
-                 ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-             return view;
-           })
+      .def(
+          "update",
+          [](py::object self, bool interactive) {
+            Stylizer& s = checked(self);
+            const MatrixX3f* out;
+            {
+              UpdatingScope updating(s);  // outlives the release: cleared with the GIL held
+              py::gil_scoped_release release;
+              out = &s.update(interactive);
+            }
+            // A read-only view of the Stylizer's own buffer, rewritten by the next update().
+            py::array_t<float> view({out->rows(), Eigen::Index(3)},
+                                    {Eigen::Index(3 * sizeof(float)), Eigen::Index(sizeof(float))},
+                                    out->data(), self);
+            py::detail::array_proxy(view.ptr())->flags &=
+                ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+            return view;
+          },
+          py::arg("interactive") = false)
+      .def_property_readonly("settled", [](py::handle s) { return checked(s).settled(); })
+      .def_property_readonly_static("INTERACTIVE_ITERATIONS",
+                                    [](py::handle) { return Stylizer::kInteractiveIterations; })
       .def_property_readonly("last_solve",
                              [](py::handle s) { return report_dict(checked(s).last_solve()); })
       .def_property_readonly("timings",

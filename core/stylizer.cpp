@@ -475,7 +475,7 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
   return hit;
 }
 
-void Stylizer::settle_correction(bool cold) {
+void Stylizer::settle_correction(bool cold, bool interactive) {
   // Scale down the folding regions' correction and redo only their vertices, until nothing
   // folds; then, as the Lanteri constraints see the scaled correction, re-solve (warm) once and
   // check again.
@@ -496,7 +496,7 @@ void Stylizer::settle_correction(bool cold) {
     solver_->set_correction_scale(unfold_scale_);
     if (round == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
     const int iterations = last_solved_ ? last_solve_.iterations : 0;
-    last_solve_ = solver_->solve(cold);
+    last_solve_ = solve_coarse(cold, interactive);
     scaled_state_ = solver_->state();
     last_solve_.iterations += iterations;
     last_solved_ = true;
@@ -505,12 +505,24 @@ void Stylizer::settle_correction(bool cold) {
   }
 }
 
-const MatrixX3f& Stylizer::update() {
+SolveReport Stylizer::solve_coarse(bool converge, bool interactive) {
+  const bool capped = interactive && !converge;
+  SolveReport report =
+      solver_->solve(converge, capped ? kInteractiveIterations : CoarseSolver::kSolveIterations);
+  if (capped && !report.converged && !report.skipped) settled_ = false;
+  return report;
+}
+
+const MatrixX3f& Stylizer::update(bool interactive) {
   const auto t_start = Clock::now();
   timings_ = {};
   last_solved_ = false;
   last_domains_ = 0;
   bool changed = false;
+  if (!interactive) {
+    if (!settled_) solve_dirty_ = true;  // finish what a drag's solves left short
+    settled_ = true;
+  }
   if (solve_dirty_ &&
       std::any_of(unfold_scale_.begin(), unfold_scale_.end(), [](double x) { return x != 1.0; })) {
     // A new solve starts from the whole correction; unfold() scales it down where it folds.
@@ -523,7 +535,8 @@ const MatrixX3f& Stylizer::update() {
     solver_->set_weights(params_.coarse);
     solver_->set_planarization(planarization());
     if (!whole_state_.empty()) solver_->set_state(whole_state_);
-    last_solve_ = solver_->solve();
+    if (interactive) settled_ = true;  // a new minimum to reach: the solve below says if it did
+    last_solve_ = solve_coarse(false, interactive);
     whole_state_ = solver_->state();
     solve_dirty_ = false;
     transforms_dirty_ = true;
@@ -557,7 +570,7 @@ const MatrixX3f& Stylizer::update() {
   if (changed) {
     auto t0 = Clock::now();
     blend();
-    settle_correction(cold);
+    settle_correction(cold, interactive);
     timings_.blend = since(t0);
   }
   timings_.total = since(t_start);

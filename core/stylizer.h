@@ -52,8 +52,16 @@ class Stylizer {
   int apply_look(const Look& look, bool skip_missing = false);
 
   // Full-resolution positions in the input's vertex order. The buffer is owned by the Stylizer
-  // and rewritten by the next update().
-  const MatrixX3f& update();
+  // and rewritten by the next update(). `interactive`, while a slider is being dragged: each
+  // warm solve stops after kInteractiveIterations steps, so the result may stop short of the
+  // minimum (settled() says so); the next update() that is not interactive finishes it.
+  const MatrixX3f& update(bool interactive = false);
+  // False when the last update's solve stopped at the interactive cap short of its minimum.
+  bool settled() const { return settled_; }
+  // Levenberg-Marquardt steps per solve while dragging: a Flatten drag at 30k took 38 ms an
+  // update to converge (29 steps at the median); 3 steps take it to ~10 ms, and from one update
+  // to the next the warm starts carry the solve on toward the minimum.
+  static constexpr int kInteractiveIterations = 3;
 
   const Abstraction& abstraction() const { return *abstraction_; }
   const CoarseSolver& solver() const { return *solver_; }
@@ -93,7 +101,10 @@ class Stylizer {
   std::vector<char> unfold(bool moved_only);
   // Unfold passes, then a re-solve for the Lanteri constraints; cold (the first update, a
   // one-shot result such as the CLI's): the re-solve converges as fully as the first solve.
-  void settle_correction(bool cold);
+  void settle_correction(bool cold, bool interactive);
+  // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
+  // stopped it short.
+  SolveReport solve_coarse(bool converge, bool interactive);
   std::vector<double> unfold_scale_;  // per region, this update
   std::vector<char> moved_;           // per vertex: redone by the last incremental blend
   // Warm starts: the last solution with the whole correction (where each update's solve starts
@@ -134,6 +145,7 @@ class Stylizer {
   UpdateTimings timings_;
   int last_domains_ = 0;
   bool last_solved_ = false;
+  bool settled_ = true;
 };
 
 // One-off: stylize with the given parameters and return the positions.

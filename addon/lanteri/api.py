@@ -198,6 +198,9 @@ class Stylizer:
     ``RuntimeError`` (give each thread its own Stylizer, or hold a lock around it).
     """
 
+    # Levenberg-Marquardt steps per solve in update(interactive=True)
+    INTERACTIVE_ITERATIONS = _core.Stylizer.INTERACTIVE_ITERATIONS
+
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,
                  chord_tolerance: float = 0.2, default_width: float = 0.03, levels: int = 9,
                  progress=None):
@@ -237,8 +240,12 @@ class Stylizer:
         """Per-region planarization mu_r (None follows the global value)."""
         self._impl.set_region(int(r), planarize)
 
-    def update(self) -> np.ndarray:
-        return self._impl.update()
+    def update(self, interactive: bool = False) -> np.ndarray:
+        """The full-resolution positions (a read-only view, rewritten by the next update).
+        ``interactive`` while a slider is being dragged: each solve stops after a few steps, so
+        the result may stop short of the minimum (``settled`` is then False) and the next
+        update that is not interactive finishes it."""
+        return self._impl.update(bool(interactive))
 
     def __getattr__(self, name):  # read-only views: last_solve, timings, anchors_*, ...
         return getattr(self._impl, name)

@@ -387,7 +387,7 @@ void CoarseSolver::set_planarization(const std::vector<double>& mu) {
   region_mu_ = mu;
 }
 
-SolveReport CoarseSolver::run(bool rest) {
+SolveReport CoarseSolver::run(bool rest, int max_iterations) {
   apply_weights(rest);
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
@@ -413,7 +413,11 @@ SolveReport CoarseSolver::run(bool rest) {
     // (2.7e-4 with 30 iterations), and the look figures (bench_look) at chord 0.2 are unchanged.
     options.max_linear_solver_iterations = 15;
   }
-  options.max_num_iterations = 200;
+  options.max_num_iterations = rest || cold_ ? kSolveIterations : max_iterations;
+  // A warm solve starts from the trust region the last one ended with: from Ceres' default
+  // (1e4) a Flatten step spent 3-5 of its ~10 steps shrinking it again (rejected steps), and
+  // a drag's capped solves (Stylizer::kInteractiveIterations) none on the solve itself.
+  if (!rest && !cold_ && warm_radius_ > 0) options.initial_trust_region_radius = warm_radius_;
   // Converge on the cost alone: the gradient and step tolerances are absolute in the mesh's units,
   // so they would stop a scan in mm earlier than the same scan in m.
   options.function_tolerance = rest || cold_ ? 1e-9 : 1e-6;
@@ -427,6 +431,8 @@ SolveReport CoarseSolver::run(bool rest) {
   SolveReport report;
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report.iterations = int(summary.iterations.size()) - 1;
+  if (!rest && !summary.iterations.empty())
+    warm_radius_ = std::clamp(summary.iterations.back().trust_region_radius, 1e-2, 1e4);
   report.converged = summary.termination_type == ceres::CONVERGENCE;
   return report;
 }
@@ -447,7 +453,7 @@ void CoarseSolver::set_state(const std::vector<double>& x) {
   std::copy(x.begin(), x.end(), x_.begin());  // the problem's parameter blocks point into x_
 }
 
-SolveReport CoarseSolver::solve(bool converge) {
+SolveReport CoarseSolver::solve(bool converge, int max_iterations) {
   bool was_rest = false;
   if (rest_dirty_) {
     solve_rest();
@@ -471,7 +477,7 @@ SolveReport CoarseSolver::solve(bool converge) {
     // A solve from rest converges fully (the result must not depend on where it stopped); a
     // warm-started slider update stops at the default tolerance.
     cold_ = was_rest || first_solve_ || converge;
-    report = run(false);
+    report = run(false, max_iterations);
     first_solve_ = false;
   }
   report.terms = evaluate_terms();

@@ -88,7 +88,10 @@ class CoarseSolver {
   // Solves the current weights from the last solution. Re-solves the rest state first when a
   // weight that shapes it changed. `converge`: to the tight tolerance of a solve from rest, as
   // a warm re-solve within a first update needs (its result must not depend on where it stopped).
-  SolveReport solve(bool converge = false);
+  // `max_iterations` caps a warm solve's Levenberg-Marquardt steps (a slider being dragged); a
+  // solve the cap stops short reports converged = false.
+  SolveReport solve(bool converge = false, int max_iterations = kSolveIterations);
+  static constexpr int kSolveIterations = 200;
   // Value of each term at the current anchors.
   std::map<std::string, double> evaluate_terms();
   // The solution (anchor positions, flattened), to warm-start a later solve from it.
@@ -129,7 +132,8 @@ class CoarseSolver {
   void solve_rest();
   RegionShape shape_for(int region, std::map<int, int>& local, std::vector<double*>& blocks);
   void plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const;
-  SolveReport run(bool rest);
+  SolveReport run(bool rest, int max_iterations = kSolveIterations);
+  double warm_radius_ = 0;  // the last warm solve's final trust-region radius (0: none yet)
 
   const Abstraction& abs_;
   std::vector<LanteriConstraint> constraints_;

@@ -174,6 +174,47 @@ def test_transfer_only_changes_do_not_resolve(builtin_head):
     assert s.timings["solved"]
 
 
+def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
+    """update(interactive=True), a slider being dragged: each solve stops after a few steps (the
+    update's main solve and at most two re-solves after unfolding), the warm starts carry it on
+    from update to update, and the next plain update finishes it where a plain drag ends."""
+    V, F, lm = head_scan
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    diagonal = float(np.linalg.norm(np.ptp(V, axis=0)))
+    cap = lanteri.Stylizer.INTERACTIVE_ITERATIONS
+    ends = {}
+    for interactive in (True, False):
+        s = lanteri.Stylizer(V, F, labels, lm)
+        s.set_params(exaggeration=1.0)
+        s.update()
+        stopped_short = False
+        for mu in np.linspace(0.05, 0.5, 10):  # a Flatten drag: each step re-solves (Lanteri)
+            s.set_params(planarize=float(mu))
+            s.update(interactive)
+            assert s.timings["solved"]
+            if interactive:
+                assert s.last_solve["iterations"] <= 3 * cap
+                stopped_short |= not s.settled
+            else:
+                assert s.settled
+        last_frame = np.array(s.update(interactive), dtype=np.float64)
+        assert not s.timings["solved"] or interactive
+        if interactive:
+            assert stopped_short  # the cap did stop a solve: this drag tests something
+            P = np.array(s.update(), dtype=np.float64)  # the slider rests
+            assert s.timings["solved"] and s.settled
+            s.update()
+            assert not s.timings["solved"]  # settled: nothing left to finish
+            ends["drag"] = last_frame
+        else:
+            P = last_frame
+        ends[interactive] = P
+    # The last drag frame is already close (0.07 % of the diagonal at 30k), the finished one
+    # as close as two warm paths to one minimum get (0.05 %).
+    assert np.abs(ends["drag"] - ends[False]).max() < 5e-3 * diagonal
+    assert np.abs(ends[True] - ends[False]).max() < 2e-3 * diagonal
+
+
 def test_lanteri_constraints_see_planarization(head_scan):
     """T(p) includes T^p(mu) (Eq. 3, 11): with landmarks, planarizing re-solves and the
     measurements stay closer than with the constraints off."""
