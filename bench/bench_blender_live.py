@@ -8,6 +8,8 @@
 For each mesh: segment (VSA, 24 planes) and set up once, then N slider changes, each timed from
 the property change to the new positions in what the viewport draws — the core's update, the
 shape key written, and the depsgraph evaluated (``view_layer.update()``), rasterization excluded.
+Each update is the one Live's tick makes during a drag (``update(interactive=True)``: its solve
+stops after a few steps); the slider at rest finishes the solve, and that is timed too.
 In a window on Blender before 4.2, a mesh of live.PREVIEW_MIN_VERTICES or more is dragged as
 Live drags it there: the core's positions filled into the preview's GPU buffer (preview.py) in
 place of the key, which is written (and evaluated) once, when the slider rests.
@@ -110,7 +112,7 @@ def bench(name, build):
             obj.lanteri.exaggeration = 0.8 + 1.2 * step
         t0 = time.perf_counter()
         session.apply_properties()
-        session.update()
+        session.update(interactive=True)  # as Live's tick: a drag's solve takes a few steps
         t1 = time.perf_counter()
         if previews:  # what the viewport draws: the preview's buffer; the key waits
             session.show_preview()
@@ -124,12 +126,11 @@ def bench(name, build):
         parts["fill preview" if previews else "write key"].append(t2 - t1)
         parts["evaluate"].append(t3 - t2)
         parts["total"].append(t3 - t0)
-    settle = None
-    if previews:  # the slider rests: the key is written and the object shown again
-        t = time.perf_counter()
-        session.settle_preview()
-        view_layer.update()
-        settle = time.perf_counter() - t
+    # The slider rests: the solve is finished, the key written (and a preview's object shown).
+    t = time.perf_counter()
+    session.settle()
+    view_layer.update()
+    settle = time.perf_counter() - t
     value_only = []
     block = obj.data.shape_keys.key_blocks[live.SHAPE_KEY_NAME]
     for k in range(runs // 2):
@@ -145,8 +146,8 @@ def bench(name, build):
     for part, values in parts.items():
         print(f"  {part:12s} median {statistics.median(values) * 1000:7.1f} ms   "
               f"p95 {percentile(values, 95) * 1000:7.1f} ms")
-    if settle is not None:
-        print(f"  when the slider rests: key written and evaluated in {settle * 1000:.1f} ms")
+    print(f"  when the slider rests: solve finished, key written and evaluated in "
+          f"{settle * 1000:.1f} ms")
     print(f"  (a shape key value change alone evaluates in median "
           f"{statistics.median(value_only) * 1000:.1f} ms)")
     median = statistics.median(parts["total"])

@@ -265,14 +265,14 @@ def test_a_previewed_drag_writes_the_key_when_the_slider_rests(segmented, monkey
     np.testing.assert_array_equal(key_coords(segmented, "Lanteri"), before)
     assert not session.tick()  # at rest, but not long enough yet
     np.testing.assert_array_equal(key_coords(segmented, "Lanteri"), before)
-    monkeypatch.setattr(live, "PREVIEW_REST", 0.0)
+    monkeypatch.setattr(live, "REST", 0.0)
     assert session.tick()  # rested: the key is written
     np.testing.assert_array_equal(key_coords(segmented, "Lanteri").reshape(-1, 3),
                                   session.positions)
     written = key_coords(segmented, "Lanteri").copy()
 
     segmented.lanteri.exaggeration = 2.0  # a save mid-drag writes the key first
-    monkeypatch.setattr(live, "PREVIEW_REST", 10.0)
+    monkeypatch.setattr(live, "REST", 10.0)
     assert session.tick()
     preview._on_save_pre()
     np.testing.assert_array_equal(key_coords(segmented, "Lanteri").reshape(-1, 3),
@@ -294,6 +294,37 @@ def test_a_previewed_drag_writes_the_key_when_the_slider_rests(segmented, monkey
     set_live_session(None)
     np.testing.assert_array_equal(key_coords(segmented, "Lanteri").reshape(-1, 3),
                                   session.positions)
+
+
+def test_a_drag_finishes_its_solve_when_the_sliders_rest(segmented, monkeypatch):
+    """A tick during a drag solves a few steps and writes them; once the sliders rest, a tick
+    finishes the solve and writes the key: where a plain update ends."""
+    from lanteri.blender import live
+
+    monkeypatch.setattr(live, "PREVIEW_MIN_VERTICES", 10**9)  # the key at every tick
+    session = start_live(segmented)
+    segmented.lanteri.exaggeration = 2.5  # a jump: more than a drag's few steps
+    assert session.tick()
+    assert not session.stylizer.settled
+    np.testing.assert_array_equal(key_coords(segmented, "Lanteri").reshape(-1, 3),
+                                  session.positions)
+    dragged = session.positions.copy()
+    assert not session.tick()  # at rest, but not long enough yet
+    monkeypatch.setattr(live, "REST", 0.0)
+    assert session.tick()  # rested: the solve is finished and the key written
+    assert session.stylizer.settled and not session.tick()
+    settled = key_coords(segmented, "Lanteri").reshape(-1, 3)
+    np.testing.assert_array_equal(settled, session.positions)
+    assert np.abs(settled - dragged).max() > 0
+    session.finish()
+    set_live_session(None)
+    stylizer = session.stylizer  # the plain path to the same look
+    stylizer.set_params(exaggeration=1.0)
+    stylizer.update()
+    stylizer.set_params(exaggeration=2.5)
+    plain = np.asarray(stylizer.update())
+    size = float(np.linalg.norm(np.ptp(plain, axis=0)))
+    assert np.abs(settled - plain).max() < 2e-3 * size
 
 
 def test_the_preview_shows_the_object_again_as_it_was(segmented):

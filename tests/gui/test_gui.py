@@ -174,7 +174,7 @@ def test_a_drag_on_a_big_mesh_is_drawn_as_a_preview(blender):
     check = PREVIEW_STATE.replace("NAME", repr(name))
     # the test head is small, and the slider rests 1.5 s here so the preview can be looked at
     s.call("from lanteri.blender import live\n"
-           "live.PREVIEW_MIN_VERTICES, live.PREVIEW_REST = 0, 1.5\nresult = 1")
+           "live.PREVIEW_MIN_VERTICES, live.REST = 0, 1.5\nresult = 1")
     try:
         open_lanteri_tab(s)
         f3(s, "Stylize Live")
@@ -206,7 +206,7 @@ def test_a_drag_on_a_big_mesh_is_drawn_as_a_preview(blender):
         assert not s.call("from lanteri.blender import preview\nresult = preview.active()")
     finally:
         s.call("from lanteri.blender import live\n"
-               "live.PREVIEW_MIN_VERTICES, live.PREVIEW_REST = 100_000, 0.15\nresult = 1")
+               "live.PREVIEW_MIN_VERTICES, live.REST = 100_000, 0.15\nresult = 1")
 
 
 def slider(s, name, value):

@@ -25,9 +25,11 @@ TOPOLOGY_CHANGED = ("The mesh's faces changed since it was segmented (a sculpt k
 NOT_SEGMENTED = "No planes yet: press Segment into Planes first."
 IDLE_CHECK_TICKS = 15  # while the sliders rest, every 15th tick checks the base mesh
 # Where Blender evaluates shape keys slowly (compat.SLOW_SHAPE_KEYS), a drag on a mesh this big
-# is drawn as a preview (preview.py) and the key written once the sliders rest this long.
+# is drawn as a preview (preview.py) and the key written once the sliders rest.
 PREVIEW_MIN_VERTICES = 100_000
-PREVIEW_REST = 0.15  # seconds
+# A drag ends when the sliders rest this long: the solve its interactive updates left short is
+# finished (Stylizer.update(interactive=True)) and a preview's key written.
+REST = 0.15  # seconds
 
 
 # --------------------------------------------------------------------------------------------
@@ -293,6 +295,7 @@ class LiveSession:
         self.timer = None  # the modal operator's event timer
         self._idle_ticks = 0
         self._previewed = None  # when the last preview was drawn (the key is not written yet)
+        self._changed = 0.0  # when the last interactive update ran
 
     # -- finding the object again
     def _find_object(self):
@@ -403,8 +406,11 @@ class LiveSession:
         return looks.push(self.stylizer, self.properties_state(settings), self._applied,
                           len(settings.regions))
 
-    def update(self):
-        result = self.stylizer.update()
+    def update(self, interactive=False):
+        """The core's update (``interactive`` while a slider is dragged: settle() finishes it)."""
+        result = self.stylizer.update(interactive)
+        if interactive:
+            self._changed = time.perf_counter()
         if self.positions is None or self.positions.shape != result.shape:
             self.positions = np.empty(result.shape, dtype=np.float32)
         np.copyto(self.positions, result)
@@ -430,9 +436,24 @@ class LiveSession:
                 and len(self.positions) >= PREVIEW_MIN_VERTICES)
 
     def show_preview(self):
-        """Draws the last update as a preview; the key waits for settle_preview()."""
+        """Draws the last update as a preview; the key waits for settle()."""
         preview.show(self.object, self.positions, self.entry.data.F)
         self._previewed = time.perf_counter()
+
+    def unsettled(self):
+        """True when a drag left something to finish: a solve stopped short, or a preview."""
+        return self._previewed is not None or not self.stylizer.settled
+
+    def settle(self):
+        """Ends a drag: finishes the solve its interactive updates left short and writes the
+        key (a preview's too, showing the object again)."""
+        try:
+            if not self.stylizer.settled:
+                self.update()
+                if self._previewed is None:
+                    self.write_shape_key()
+        finally:
+            self.settle_preview()
 
     def settle_preview(self):
         """Writes the key a preview stands for, and shows the object again."""
@@ -479,7 +500,7 @@ class LiveSession:
         ``adopt``), without it the set-up is rebuilt here and now."""
         obj = self.object
         if obj.mode != "OBJECT":
-            self.settle_preview()
+            self.settle()
             self._mode = obj.mode
             return False
         settings = obj.lanteri
@@ -501,12 +522,12 @@ class LiveSession:
                 self.adopt(request.build(), request.reason)
         start = time.perf_counter()
         if not self.apply_properties():
-            if self._previewed is not None and start - self._previewed >= PREVIEW_REST:
-                self.settle_preview()
+            if self.unsettled() and start - self._changed >= REST:
+                self.settle()
                 return True
             return False
         self._idle_ticks = 0
-        self.update()
+        self.update(interactive=True)
         if self.previews():
             self.show_preview()
         else:
@@ -550,8 +571,8 @@ class LiveSession:
         import json
 
         try:
-            self.settle_preview()
-        except LanteriError:  # the object is gone (settle_preview ended the preview)
+            self.settle()
+        except LanteriError:  # the object is gone (settle() ended the preview)
             pass
         self._backup = None
         self._sliders = None

@@ -4,7 +4,7 @@ Blender before 4.2 evaluates a shape key on a big mesh slowly: at 375k vertices,
 100 ms to evaluate the key after each write, so a drag ran at 5-6 updates/s whatever the core
 did. There, while a slider moves, Live hides the object and draws the core's float32 positions
 through the ``gpu`` module (one vertex buffer filled per update, the triangles' index buffer
-kept), lit by a headlight like the Solid shading; once the sliders rest (``live.PREVIEW_REST``
+kept), lit by a headlight like the Solid shading; once the sliders rest (``live.REST``
 seconds), or at Enter, the shape key is written and the object shown again. Blender 4.2 and
 later, small meshes and background runs write the key at every update.
 
@@ -114,12 +114,13 @@ def draw(context):
 
 @bpy.app.handlers.persistent
 def _on_save_pre(*_args):
-    """A save while a drag is previewed: the file gets the object shown and the key written."""
+    """A save during a drag: the file gets its finished result, the key written and the object
+    shown."""
     from . import live
 
     session = live.live_session()
     if session is not None:
-        session.settle_preview()
+        session.settle()
     stop()
 
 
