@@ -104,6 +104,22 @@ def bench_mesh(name, V, F, landmarks, quick: bool) -> dict:
     r["update_solve_s"] = float(np.median(a[:, 1]))
     r["update_blend_s"] = float(np.median(a[:, 2]))
     r["solver_iterations"] = float(np.median(a[:, 3]))
+    # The same changes as a drag makes them (update(interactive=True): each solve capped at a few
+    # steps), and a planarization drag; the first plain update after each finishes the solve.
+    def dragged(change):
+        out = []
+        for i in range(10 if quick else 30):
+            change(i)
+            t = time.perf_counter()
+            s.update(interactive=True)
+            out.append(time.perf_counter() - t)
+        s.update()
+        return float(np.median(out))
+
+    r["drag_update_s"] = dragged(lambda i: s.set_params(exaggeration=1.0 + 0.2 * np.sin(i)))
+    r["drag_planarize_s"] = dragged(lambda i: s.set_params(planarize=0.1 + 0.02 * i))
+    s.set_params(planarize=0.0)
+    s.update()
     # Transfer-only changes: planarization (blend), global smoothing (weights + blend), and one
     # border's smoothing (two regions' fields + their vertices' weights + blend).
     def timed(change):
@@ -156,7 +172,8 @@ def main() -> int:
         return 0
     results = []
     print(f"{'mesh':12s} {'#V':>7s} {'VSA':>7s} {'abstr':>7s} {'setup':>7s} {'update':>8s} "
-          f"{'solve':>8s} {'blend':>8s} {'it':>3s} {'planar':>8s} {'smooth':>8s} {'border':>8s} {'B/V':>5s} {'RSS/V':>5s}")
+          f"{'solve':>8s} {'blend':>8s} {'it':>3s} {'planar':>8s} {'smooth':>8s} {'border':>8s} "
+          f"{'drag':>8s} {'dragpl':>8s} {'B/V':>5s} {'RSS/V':>5s}")
     for name, V, F, lm in meshes():
         r = bench_mesh(name, V, F, lm, args.quick)
         r["rss_added_bytes_per_vertex"] = rss_in_child(name)
@@ -165,7 +182,8 @@ def main() -> int:
         print(f"{name:12s} {r['vertices']:7d} {r['vsa_s']:6.2f}s {r['abstraction_s']:6.3f}s "
               f"{r['setup_s']:6.2f}s {ms('update_s')} {ms('update_solve_s')} {ms('update_blend_s')} "
               f"{r['solver_iterations']:3.0f} {ms('planarize_update_s')} {ms('smoothing_update_s')} "
-              f"{ms('border_smoothing_update_s')} {r['memory_bytes_per_vertex']:5.0f} "
+              f"{ms('border_smoothing_update_s')} {ms('drag_update_s')} {ms('drag_planarize_s')} "
+              f"{r['memory_bytes_per_vertex']:5.0f} "
               f"{r['rss_added_bytes_per_vertex']:5.0f}", flush=True)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))

@@ -36,21 +36,23 @@ const Fixture& fixture() {
   return f;
 }
 
-// An update that re-runs the coarse solve (lambda_d changes every time).
+// An update that re-runs the coarse solve (lambda_d changes every time); with the argument 1, as
+// a drag makes it (update(interactive): the solve capped at a few steps).
 void BM_UpdateWithSolve(benchmark::State& state) {
   const Fixture& f = fixture();
   Stylizer s(f.head.V, f.head.F, f.labels, f.landmarks);
   StyleParams p;
   s.update();
+  const bool interactive = state.range(0) != 0;
   int i = 0;
   for (auto _ : state) {
     p.coarse.exaggeration = 1.0 + 0.2 * std::sin(double(i++));
     s.set_params(p);
-    benchmark::DoNotOptimize(s.update().data());
+    benchmark::DoNotOptimize(s.update(interactive).data());
   }
   state.counters["vertices"] = double(f.head.V.rows());
 }
-BENCHMARK(BM_UpdateWithSolve)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_UpdateWithSolve)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // A transfer-only update (planarization): region transforms and the blend.
 void BM_UpdatePlanarize(benchmark::State& state) {
