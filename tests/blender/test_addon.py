@@ -296,6 +296,25 @@ def test_a_previewed_drag_writes_the_key_when_the_slider_rests(segmented, monkey
                                   session.positions)
 
 
+def test_the_panels_show_the_object_its_preview_hides(segmented):
+    """Hidden while its drag is drawn as a preview, the object is not the sidebar's active object
+    any more (its context says None; tests/gui sees it); the panels keep showing it, so the
+    slider being dragged stays under the mouse. (Background Blender has no GPU to draw and no
+    sidebar: a stand-in batch marks the preview, a stand-in context the sidebar's.)"""
+    from lanteri.blender import panels, preview
+
+    sidebar = types.SimpleNamespace(active_object=None)
+    assert panels.panel_object(sidebar) is None
+    preview.hide(segmented)
+    preview._state["batch"] = object()
+    try:
+        assert not segmented.visible_get()
+        assert panels.panel_object(sidebar) == segmented
+    finally:
+        preview.stop()
+    assert segmented.visible_get() and panels.panel_object(sidebar) is None
+
+
 def test_a_drag_finishes_its_solve_when_the_sliders_rest(segmented, monkeypatch):
     """A tick during a drag solves a few steps and writes them; once the sliders rest, a tick
     finishes the solve and writes the key: where a plain update ends."""

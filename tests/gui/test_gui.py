@@ -155,10 +155,15 @@ block = obj.data.shape_keys.key_blocks["Lanteri"]
 co = np.empty(3 * len(block.data), np.float32)
 block.data.foreach_get("co", co)
 session = live.live_session()
+window, area, regions = view3d()
+with bpy.context.temp_override(window=window, area=area, region=regions["UI"], screen=window.screen):
+    from lanteri.blender import panels
+    shown = panels.panel_object(bpy.context)  # what the sidebar's panels draw
 result = {"previewing": preview.active(obj.name), "visible": obj.visible_get(),
           "selected": obj.select_get(),
           "written": session is not None and session.positions is not None
-          and bool(np.array_equal(co, session.positions.ravel()))}
+          and bool(np.array_equal(co, session.positions.ravel())),
+          "panel": shown is not None and shown.name == obj.name}
 """
 
 
@@ -181,17 +186,17 @@ def test_a_drag_on_a_big_mesh_is_drawn_as_a_preview(blender):
         wait_for(s, lambda st: st["live"] and "Lanteri" in st["keys"])
         s.pause(2.0)  # the first update's preview settles
         assert s.call(check) == {"previewing": False, "visible": True, "selected": True,
-                                 "written": True}
+                                 "written": True, "panel": True}
         ticks = s.state()["ticks"]
         s.call("bpy.context.active_object.lanteri.exaggeration = 2.5\nresult = 1")
         wait_for(s, lambda st: st["ticks"] > ticks)
         assert s.call(check) == {"previewing": True, "visible": False, "selected": False,
-                                 "written": False}
+                                 "written": False, "panel": True}
         s.pause(0.3)
         s.screenshot(os.path.join(SHOTS, "preview.png"))
         s.pause(2.0)  # the slider rests: the key is written, the object shown and selected
         assert s.call(check) == {"previewing": False, "visible": True, "selected": True,
-                                 "written": True}
+                                 "written": True, "panel": True}
         s.pause(0.3)
         s.screenshot(os.path.join(SHOTS, "preview_settled.png"))
 

@@ -2,10 +2,17 @@
 
 import bpy
 
-from . import compat, core, live, looks, regions
+from . import compat, core, live, looks, preview, regions
 from .properties import active_border, active_region
 
 CATEGORY = "Lanteri"
+
+
+def panel_object(context):
+    """The object the panels show: the active one, or the one hidden while its drag is drawn as
+    a preview (a hidden object is not the context's active object; the panel under the slider
+    being dragged must not change)."""
+    return context.active_object or preview.previewed_object()
 
 
 def _wrapped(layout, text, icon="NONE", alert=False):
@@ -34,7 +41,7 @@ class _LanteriPanel:
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
+        obj = panel_object(context)
         return core.available() and obj is not None and obj.type == "MESH"
 
 
@@ -50,7 +57,7 @@ class LANTERI_PT_main(bpy.types.Panel):
         if not core.available():
             _wrapped(layout, core.explanation(), icon="ERROR", alert=True)
             return
-        obj = context.active_object
+        obj = panel_object(context)
         if obj is None or obj.type != "MESH":
             layout.label(text="Select a mesh object", icon="INFO")
             layout.operator("lanteri.add_head", text="Add Lanteri Head", icon="USER")
@@ -85,7 +92,7 @@ class LANTERI_PT_segment(_LanteriPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        settings = context.active_object.lanteri
+        settings = panel_object(context).lanteri
         layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(settings, "method")
@@ -112,7 +119,7 @@ class LANTERI_PT_stylize(_LanteriPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        obj = context.active_object
+        obj = panel_object(context)
         settings = obj.lanteri
         # labels inside the sliders: the sidebar is too narrow for split label columns
         column = layout.column(align=True)
@@ -153,7 +160,7 @@ class LANTERI_PT_advanced(_LanteriPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        settings = context.active_object.lanteri
+        settings = panel_object(context).lanteri
         layout.use_property_split = True
         layout.use_property_decorate = False
         column = layout.column(align=True)
@@ -198,7 +205,7 @@ class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        settings = context.active_object.lanteri
+        settings = panel_object(context).lanteri
         if not settings.borders:
             layout.label(text="Segment into planes first", icon="INFO")
             return
@@ -230,7 +237,7 @@ class LANTERI_PT_region(_LanteriPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        settings = context.active_object.lanteri
+        settings = panel_object(context).lanteri
         if not settings.regions:
             layout.label(text="Segment into planes first", icon="INFO")
             return
