@@ -414,10 +414,14 @@ SolveReport CoarseSolver::run(bool rest, int max_iterations) {
     options.max_linear_solver_iterations = 15;
   }
   options.max_num_iterations = rest || cold_ ? kSolveIterations : max_iterations;
-  // A warm solve starts from the trust region the last one ended with: from Ceres' default
-  // (1e4) a Flatten step spent 3-5 of its ~10 steps shrinking it again (rejected steps), and
-  // a drag's capped solves (Stylizer::kInteractiveIterations) none on the solve itself.
-  if (!rest && !cold_ && warm_radius_ > 0) options.initial_trust_region_radius = warm_radius_;
+  // A drag's capped solve (Stylizer::kInteractiveIterations) starts from the trust region the
+  // last warm solve ended with: from Ceres' default (1e4) a Flatten step spent 3-5 of its ~10
+  // steps shrinking it again (rejected steps), so 3 capped steps did next to nothing and the drag
+  // fell 1.5 % of the diagonal behind (0.07 % with the warm radius). Uncapped solves keep the
+  // default: a warm radius on them too took the 30k head at chord 0.1 from lambda_d 1 to 2.3 into
+  // its other minimum (9.0 degrees and 2 flips against 7.7 and none, bench_look).
+  const bool capped = !rest && !cold_ && max_iterations < kSolveIterations;
+  if (capped && warm_radius_ > 0) options.initial_trust_region_radius = warm_radius_;
   // Converge on the cost alone: the gradient and step tolerances are absolute in the mesh's units,
   // so they would stop a scan in mm earlier than the same scan in m.
   options.function_tolerance = rest || cold_ ? 1e-9 : 1e-6;
