@@ -519,10 +519,7 @@ const MatrixX3f& Stylizer::update(bool interactive) {
   last_solved_ = false;
   last_domains_ = 0;
   bool changed = false;
-  if (!interactive) {
-    if (!settled_) solve_dirty_ = true;  // finish what a drag's solves left short
-    settled_ = true;
-  }
+  if (!interactive && !settled_) solve_dirty_ = true;  // finish what a drag's solves left short
   if (solve_dirty_ &&
       std::any_of(unfold_scale_.begin(), unfold_scale_.end(), [](double x) { return x != 1.0; })) {
     // A new solve starts from the whole correction; unfold() scales it down where it folds.
@@ -535,7 +532,7 @@ const MatrixX3f& Stylizer::update(bool interactive) {
     solver_->set_weights(params_.coarse);
     solver_->set_planarization(planarization());
     if (!whole_state_.empty()) solver_->set_state(whole_state_);
-    if (interactive) settled_ = true;  // a new minimum to reach: the solve below says if it did
+    settled_ = true;  // a new minimum to reach: a capped solve below says if it stopped short
     last_solve_ = solve_coarse(false, interactive);
     whole_state_ = solver_->state();
     solve_dirty_ = false;

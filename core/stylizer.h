@@ -58,9 +58,9 @@ class Stylizer {
   const MatrixX3f& update(bool interactive = false);
   // False when the last update's solve stopped at the interactive cap short of its minimum.
   bool settled() const { return settled_; }
-  // Levenberg-Marquardt steps per solve while dragging: a Flatten drag at 30k took 38 ms an
-  // update to converge (29 steps at the median); 3 steps take it to ~10 ms, and from one update
-  // to the next the warm starts carry the solve on toward the minimum.
+  // Levenberg-Marquardt steps per solve while dragging: a Flatten drag at 30k took 38-42 ms an
+  // update to converge (25-29 steps at the median, re-solves included); capped at 3, 13-14 ms,
+  // and from one update to the next the warm starts carry the solve on toward the minimum.
   static constexpr int kInteractiveIterations = 3;
 
   const Abstraction& abstraction() const { return *abstraction_; }
@@ -100,7 +100,8 @@ class Stylizer {
   // vertex the last incremental blend moved are checked).
   std::vector<char> unfold(bool moved_only);
   // Unfold passes, then a re-solve for the Lanteri constraints; cold (the first update, a
-  // one-shot result such as the CLI's): the re-solve converges as fully as the first solve.
+  // one-shot result such as the CLI's): the re-solve converges as fully as the first solve;
+  // interactive: it is capped like the update's own solve.
   void settle_correction(bool cold, bool interactive);
   // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
   // stopped it short.

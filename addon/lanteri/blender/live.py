@@ -294,7 +294,7 @@ class LiveSession:
         self._mode = "OBJECT"
         self.timer = None  # the modal operator's event timer
         self._idle_ticks = 0
-        self._previewed = None  # when the last preview was drawn (the key is not written yet)
+        self._previewed = False  # a preview is drawn and the key not written yet
         self._changed = 0.0  # when the last interactive update ran
 
     # -- finding the object again
@@ -438,11 +438,11 @@ class LiveSession:
     def show_preview(self):
         """Draws the last update as a preview; the key waits for settle()."""
         preview.show(self.object, self.positions, self.entry.data.F)
-        self._previewed = time.perf_counter()
+        self._previewed = True
 
     def unsettled(self):
         """True when a drag left something to finish: a solve stopped short, or a preview."""
-        return self._previewed is not None or not self.stylizer.settled
+        return self._previewed or not self.stylizer.settled
 
     def settle(self):
         """Ends a drag: finishes the solve its interactive updates left short and writes the
@@ -450,16 +450,16 @@ class LiveSession:
         try:
             if not self.stylizer.settled:
                 self.update()
-                if self._previewed is None:
+                if not self._previewed:
                     self.write_shape_key()
         finally:
             self.settle_preview()
 
     def settle_preview(self):
         """Writes the key a preview stands for, and shows the object again."""
-        if self._previewed is None:
+        if not self._previewed:
             return
-        self._previewed = None
+        self._previewed = False
         try:
             if self.positions is not None:
                 self.write_shape_key()
@@ -468,7 +468,7 @@ class LiveSession:
 
     def drop_preview(self):
         """Ends a preview without writing the key it stands for."""
-        self._previewed = None
+        self._previewed = False
         preview.stop()
 
     def check_after_mode_change(self, obj):
