@@ -24,7 +24,7 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
   auto add = [&](int v, double f) {
     for (int s = 0; s < BlendWeights::kSlots; ++s) {
       const size_t at = size_t(v) * BlendWeights::kSlots + size_t(s);
-      if (w.weight[at] > 0 && w.region[at] < K) acc[w.region[at]] += f * w.weight[at];
+      if (w.weight[at] > 0 && w.region[at] < K) acc[w.region[at]] += f * w.weight_of(at);
     }
   };
   if (l.vertex >= 0)
@@ -383,17 +383,17 @@ void Stylizer::refresh_transforms() {
 Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
   constexpr int S = BlendWeights::kSlots;
   const uint16_t* reg = blend_weights_.region.data() + size_t(v) * S;
-  const float* wt = blend_weights_.weight.data() + size_t(v) * S;
+  const uint16_t* q = blend_weights_.weight.data() + size_t(v) * S;
   const int K = abstraction_->graph.region_count;
   const Eigen::Vector3d x = V_.row(v).cast<double>();
   Eigen::Vector3d y = Eigen::Vector3d::Zero();
   for (int s = 0; s < S; ++s) {
-    if (wt[s] == 0.0f) continue;
+    if (q[s] == 0) continue;
     const int r = reg[s];
-    y += double(wt[s]) * transforms_[size_t(r)](x);
+    const double w = double(q[s]) / SparseWeights::kScale;
+    y += w * transforms_[size_t(r)](x);
     if (corrected && r < K && unfold_scale_[size_t(r)] > 0)
-      correction_->add(v, r, residuals_[size_t(r)].data(), double(wt[s]) * unfold_scale_[size_t(r)],
-                       y);
+      correction_->add(v, r, residuals_[size_t(r)].data(), w * unfold_scale_[size_t(r)], y);
   }
   return y;
 }
@@ -626,7 +626,7 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
 size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
   return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + faces_.size() * 12 +
-         field_.size() * 4 + blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 4 +
+         field_.size() * 4 + blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 2 +
          nV * 12 /*out*/ + nV * 12 /*V as float*/ + nV /*moved*/;
 }
 

@@ -2,11 +2,183 @@
 
 #include <omp.h>
 
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <queue>
+
+#include "transfer/harmonic.h"
 
 namespace lanteri {
+
+namespace {
+
+// Entries (vertex, weight) of one domain at one level.
+struct Entry {
+  int vertex;
+  float weight;
+};
+
+// Standard deviations of the widest level's blend the band reaches (see band_radius).
+constexpr double kBandSigmas = 3.0;
+
+// Domain d's share of vertex v's faces (level 0).
+float domain_share(const SurfaceTopology& topo, const std::vector<int>& labels, int K, int d,
+                   int v) {
+  const int b = topo.vertex_face_offsets[size_t(v)], e = topo.vertex_face_offsets[size_t(v) + 1];
+  int mine = 0;
+  for (int i = b; i < e; ++i) {
+    const int l = labels[size_t(topo.vertex_faces[size_t(i)])];
+    mine += (l < 0 ? K : l) == d;
+  }
+  return e > b ? float(mine) / float(e - b) : 0.0f;
+}
+
+// The vertices within `radius` (along the mesh's edges) of a domain's border vertices (share
+// strictly below 1), both into and out of the domain, nearest first: Dijkstra, so every level's
+// band is a prefix. `local_of` (-1 outside) gets each one's index, `distance` its distance.
+struct Band {
+  std::vector<int> vertices;
+  std::vector<double> distance;  // ascending
+};
+
+template <typename Share>
+Band border_band(const MatrixX3d& X, const SurfaceTopology& topo, const std::vector<int>& verts,
+                 const Share& share, double radius, std::vector<int>& local_of,
+                 std::vector<double>& distance) {
+  Band band;
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  for (int v : verts)
+    if (share(v) < 1.0f) {
+      distance[size_t(v)] = 0.0;
+      queue.push({0.0, v});
+    }
+  while (!queue.empty()) {
+    const auto [dv, v] = queue.top();
+    queue.pop();
+    if (local_of[size_t(v)] >= 0 || dv > distance[size_t(v)]) continue;
+    local_of[size_t(v)] = int(band.vertices.size());
+    band.vertices.push_back(v);
+    band.distance.push_back(dv);
+    for (int j = topo.vertex_vertex_offsets[size_t(v)];
+         j < topo.vertex_vertex_offsets[size_t(v) + 1]; ++j) {
+      const int u = topo.vertex_vertices[size_t(j)];
+      if (local_of[size_t(u)] >= 0) continue;
+      const double du = dv + (X.row(v) - X.row(u)).norm();
+      if (du <= radius && (distance[size_t(u)] < 0 || du < distance[size_t(u)])) {
+        distance[size_t(u)] = du;
+        queue.push({du, u});
+      }
+    }
+  }
+  return band;
+}
+
+// Heat diffusion of one domain's weights inside its band, by implicit steps
+// (M + dt L) x' = M x with M the lumped (barycentric) mass and L the cotangent Laplacian, its
+// weights clamped at 0 so that weights stay within [0, 1] (a maximum principle). Metric, unlike
+// Jacobi sweeps: a sweep spreads by one ring, so where a scan's triangles are small (eyelids,
+// nostrils, lips) the blend was that much narrower, and sheared the thin triangles there until
+// they folded. Vertices past the band, or past a step's prefix of it, hold their values.
+class BandDiffusion {
+ public:
+  template <typename Share>
+  BandDiffusion(const MatrixX3d& X, const MatrixX3i& F, const SurfaceTopology& topo,
+                const Band& band, const std::vector<int>& local_of, const Share& share)
+      : n_(int(band.vertices.size())), x_(n_), mass_(n_), held_(n_) {
+    mass_.setZero();
+    held_.setZero();
+    std::vector<Eigen::Triplet<float>> cot;
+    Eigen::VectorXf degree = Eigen::VectorXf::Zero(n_);
+    for (int i = 0; i < n_; ++i) {
+      const int v = band.vertices[size_t(i)];
+      x_[i] = share(v);
+      for (int a = topo.vertex_face_offsets[size_t(v)]; a < topo.vertex_face_offsets[size_t(v) + 1];
+           ++a) {
+        const int f = topo.vertex_faces[size_t(a)];
+        const Vec3 e1 = X.row(F(f, 1)) - X.row(F(f, 0)), e2 = X.row(F(f, 2)) - X.row(F(f, 0));
+        mass_[i] += float(e1.cross(e2).norm() / 6.0);
+        const auto w = half_cotangents(X, F, f);
+        for (int k = 0; k < 3; ++k) {
+          const int p = F(f, k), q = F(f, (k + 1) % 3);
+          const float c = float(std::max(0.0, w[size_t(k)]));
+          if ((p != v && q != v) || c == 0.0f) continue;
+          const int u = p == v ? q : p;
+          degree[i] += c;
+          if (local_of[size_t(u)] >= 0)
+            cot.push_back({i, local_of[size_t(u)], c});
+          else
+            held_[i] += c * share(u);  // outside the band: the level-0 value, 0 or 1
+        }
+      }
+    }
+    // A vertex with no area (degenerate faces only) keeps a trace of mass, so it follows its
+    // neighbours instead of making the system singular.
+    const float floor = 1e-6f * std::max(n_ ? mass_.mean() : 0.0f, 1e-30f);
+    mass_ = mass_.cwiseMax(floor);
+    // Explicit zeros on the diagonal, so that a step's matrix can add to its diagonal in place.
+    for (int i = 0; i < n_; ++i) cot.push_back({i, i, 0.0f});
+    adjacency_.resize(n_, n_);
+    adjacency_.setFromTriplets(cot.begin(), cot.end());
+    degree_ = degree;
+  }
+
+  // One implicit step of time dt over the band's first m vertices.
+  void step(double dt, int m) {
+    if (m <= 0) return;
+    const float t = float(dt);
+    const Eigen::SparseMatrix<float, Eigen::RowMajor> inner = adjacency_.topLeftCorner(m, m);
+    Eigen::SparseMatrix<float, Eigen::RowMajor> A = -t * inner;
+    A.diagonal() += mass_.head(m) + t * degree_.head(m);
+    Eigen::VectorXf rhs = mass_.head(m).cwiseProduct(x_.head(m)) + t * held_.head(m);
+    if (m < n_) rhs += t * (adjacency_.topRightCorner(m, n_ - m) * x_.tail(n_ - m));
+    Eigen::ConjugateGradient<Eigen::SparseMatrix<float, Eigen::RowMajor>,
+                             Eigen::Lower | Eigen::Upper>
+        cg(A);
+    cg.setTolerance(kTolerance);
+    const Eigen::VectorXf guess = x_.head(m);
+    x_.head(m) = cg.solveWithGuess(rhs, guess).cwiseMax(0.0f).cwiseMin(1.0f);
+  }
+  float weight(int i) const { return x_[i]; }
+
+ private:
+  // Relative residual. Tighter costs set-up time and changes no figure of bench/bench_look.py.
+  static constexpr float kTolerance = 2e-3f;
+  int n_;
+  Eigen::VectorXf x_, mass_, held_, degree_;
+  Eigen::SparseMatrix<float, Eigen::RowMajor> adjacency_;
+};
+
+// Drops from level w each vertex whose weights are level 0's single region at weight 1 (a vertex
+// farther from every border than the level's blend reaches): most of a narrow level's vertices,
+// whose entries (and the 4 bytes each costs) level 0 already holds.
+void drop_level_zero_copies(const SparseWeights& zero, SparseWeights& w) {
+  const size_t nV = w.offsets.size() - 1;
+  uint32_t kept = 0;
+  uint32_t begin = 0;
+  for (size_t v = 0; v < nV; ++v) {
+    const uint32_t end = w.offsets[v + 1];
+    const bool copy = end - begin == 1 && w.weight[begin] == uint16_t(SparseWeights::kScale) &&
+                      zero.offsets[v + 1] - zero.offsets[v] == 1 &&
+                      zero.region[zero.offsets[v]] == w.region[begin];
+    if (!copy)
+      for (uint32_t i = begin; i < end; ++i, ++kept) {
+        w.region[kept] = w.region[i];
+        w.weight[kept] = w.weight[i];
+      }
+    begin = end;
+    w.offsets[v + 1] = kept;
+  }
+  w.region.resize(kept);
+  w.weight.resize(kept);
+  w.region.shrink_to_fit();
+  w.weight.shrink_to_fit();
+}
+
+}  // namespace
 
 SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
                                  const SurfaceTopology& topo, const std::vector<int>& labels, int K,
@@ -14,9 +186,9 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
     : K_(K) {
   const int nV = int(V.rows());
   const int L = std::max(1, options.levels);
-  // n Jacobi sweeps spread a weight over about sqrt(n) rings, so a blend of width w needs
-  // (w / mean edge)^2 sweeps. Levels double the sweeps from 1 up to the cap; each level's width is
-  // then sqrt(n_l / n_default) in units of the default width.
+  // Level l diffuses as long as n_l Jacobi sweeps would on a regular mesh of the mean edge h: its
+  // blend is sqrt(n_l) edges wide, so a blend of width w takes (w / h)^2 sweeps' worth. Levels
+  // double n from 1 up to the cap; each level's width is sqrt(n_l / n_default) default widths.
   const FaceGeometry geom = face_geometry(V, F);
   double edge_sum = 0;
   for (const auto& e : topo.edges) edge_sum += (V.row(e[0]) - V.row(e[1])).norm();
@@ -52,125 +224,48 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       }
   }
   // Entries (vertex, weight) per level per domain, filled in parallel over domains.
-  struct Entry {
-    int vertex;
-    float weight;
-  };
   std::vector<std::vector<std::vector<Entry>>> entries(
       static_cast<size_t>(levels_used), std::vector<std::vector<Entry>>(static_cast<size_t>(D)));
-  const auto& nbr_off = topo.vertex_vertex_offsets;
-  const auto& nbr = topo.vertex_vertices;
-  const int total_iterations = iterations_.back();
-  // A weight diffuses about sqrt(k / 2) rings in k Jacobi sweeps; past ~3.5 sigma its change is
-  // below 2e-4 (under the 1e-3 drop threshold), so sweeps skip vertices farther from the border.
-  auto reach = [](int k) { return int(std::ceil(2.5 * std::sqrt(double(k)) + 2.0)); };
-  const int max_depth = std::min(total_iterations, reach(total_iterations));
+  // Level l diffuses for time t_l = n_l h^2 / 4 (h the mean edge): what n_l Jacobi sweeps do on a
+  // regular mesh of edge h. Each vertex scales by h (positions, masses, times), so the units
+  // cannot change the weights.
+  const MatrixX3d X = V / std::max(mean_edge, 1e-300);
+  auto diffusion_time = [&](int l) { return 0.25 * double(iterations_[size_t(l)]); };
+  // Past kBandSigmas standard deviations sqrt(2 t) of the widest level a weight changes by less
+  // than the drop threshold, so each domain's solve stays within that distance of its border.
+  auto band_radius = [&](int l) { return kBandSigmas * std::sqrt(2.0 * diffusion_time(l)) + 2.0; };
   ParallelProgress steps(progress, D);
 #pragma omp parallel
   {
     std::vector<int> local_of(size_t(nV), -1);
-    std::vector<int> order, depth_start, offsets, neighbours;
-    std::vector<float> cur, nxt, inverse_degree;
+    std::vector<double> distance(size_t(nV), -1.0);
 #pragma omp for schedule(dynamic, 1)
     for (int d = 0; d < D; ++d) {
       const auto& verts = domain_vertices[size_t(d)];
       if (!steps.step() || verts.empty()) continue;
-      auto share = [&](int v) {
-        const int b = topo.vertex_face_offsets[size_t(v)],
-                  e = topo.vertex_face_offsets[size_t(v) + 1];
-        int mine = 0;
-        for (int i = b; i < e; ++i) {
-          const int l = labels[size_t(topo.vertex_faces[size_t(i)])];
-          mine += (l < 0 ? K : l) == d;
-        }
-        return e > b ? float(mine) / float(e - b) : 0.0f;
-      };
-      // Breadth-first from the border vertices (0 < w < 1), both into and out of the domain:
-      // local arrays in that order keep the sweeps cache-friendly and let sweep k touch only a
-      // prefix (depth <= min(k, reach(k))).
-      order.clear();
-      depth_start.assign(1, 0);
-      for (int v : verts) {
-        const float w = share(v);
-        if (w < 1.0f) {
-          local_of[size_t(v)] = int(order.size());
-          order.push_back(v);
-        }
-      }
-      for (int depth = 0; depth <= max_depth && depth_start.back() < int(order.size()); ++depth) {
-        const int begin = depth_start.back(), end = int(order.size());
-        depth_start.push_back(end);
-        for (int i = begin; i < end; ++i) {
-          const int v = order[size_t(i)];
-          for (int j = nbr_off[size_t(v)]; j < nbr_off[size_t(v) + 1]; ++j) {
-            const int u = nbr[size_t(j)];
-            if (local_of[size_t(u)] < 0) {
-              local_of[size_t(u)] = int(order.size());
-              order.push_back(u);
-            }
-          }
-        }
-      }
-      // depth_start[t] = first local index of depth t; the last ring (depth max_depth + 1) is
-      // read but never updated.
-      const int n_local = int(order.size());
-      const int n_updated = depth_start.size() > 1 ? depth_start.back() : n_local;
-      offsets.assign(size_t(n_updated) + 1, 0);
-      neighbours.clear();
-      for (int i = 0; i < n_updated; ++i) {
-        const int v = order[size_t(i)];
-        for (int j = nbr_off[size_t(v)]; j < nbr_off[size_t(v) + 1]; ++j)
-          neighbours.push_back(local_of[size_t(nbr[size_t(j)])]);
-        offsets[size_t(i) + 1] = int(neighbours.size());
-      }
-      cur.resize(size_t(n_local));
-      for (int i = 0; i < n_local; ++i) cur[size_t(i)] = share(order[size_t(i)]);
-      nxt = cur;
-      // Level 0 entries.
+      auto share = [&](int v) { return domain_share(topo, labels, K, d, v); };
       for (int v : verts) entries[0][size_t(d)].push_back({v, share(v)});
-      int done = 0;
-      inverse_degree.resize(size_t(n_updated));
-      for (int i = 0; i < n_updated; ++i) {
-        const int deg = offsets[size_t(i) + 1] - offsets[size_t(i)];
-        inverse_degree[size_t(i)] = deg ? 1.0f / float(deg) : 0.0f;
-      }
-      // Sweeps alternate between the two buffers; past the updated prefix both hold the
-      // initial values, and the prefix only grows, so swapping needs no copy.
-      float* a = cur.data();
-      float* b = nxt.data();
-      const int* nb = neighbours.data();
-      const int* off = offsets.data();
+      const Band band =
+          border_band(X, topo, verts, share, band_radius(levels_used - 1), local_of, distance);
+      BandDiffusion diffusion(X, F, topo, band, local_of, share);
       for (int l = 1; l < levels_used && steps.poll(); ++l) {
-        for (; done < iterations_[size_t(l)]; ++done) {
-          const int k = done + 1;
-          const int depth = std::min({k, reach(k), int(depth_start.size()) - 2});
-          // A domain with no border vertex (a closed part on its own) has nothing to sweep.
-          const int count =
-              depth_start.size() < 2 ? 0 : depth_start[size_t(std::max(depth, 0)) + 1];
-          for (int i = 0; i < count; ++i) {
-            if (off[i] == off[i + 1]) {
-              b[i] = a[i];
-              continue;
-            }
-            float sum = 0;
-            for (int j = off[i]; j < off[i + 1]; ++j) sum += a[nb[j]];
-            b[i] = sum * inverse_degree[size_t(i)];
-          }
-          std::swap(a, b);
-        }
-        if (a != cur.data()) std::copy(a, a + n_local, cur.data());
-        a = cur.data();
-        b = nxt.data();
-        std::copy(a, a + n_local, b);
-        // Record: the band, plus domain vertices the band never reached (weight 1).
+        const int m =
+            int(std::upper_bound(band.distance.begin(), band.distance.end(), band_radius(l)) -
+                band.distance.begin());
+        diffusion.step(diffusion_time(l) - diffusion_time(l - 1), m);
+        // Record: the band, plus domain vertices it never reached (weight 1).
         auto& out = entries[size_t(l)][size_t(d)];
-        for (int i = 0; i < n_local; ++i)
-          if (cur[size_t(i)] >= options.drop_below)
-            out.push_back({order[size_t(i)], cur[size_t(i)]});
+        for (size_t i = 0; i < band.vertices.size(); ++i) {
+          const float w = diffusion.weight(int(i));
+          if (w >= options.drop_below) out.push_back({band.vertices[i], w});
+        }
         for (int v : verts)
           if (local_of[size_t(v)] < 0) out.push_back({v, 1.0f});
       }
-      for (int v : order) local_of[size_t(v)] = -1;
+      for (int v : band.vertices) {
+        local_of[size_t(v)] = -1;
+        distance[size_t(v)] = -1.0;
+      }
     }
   }
   steps.finish();
@@ -209,6 +304,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i)
         w.weight[i] = uint16_t(std::lround(sum > 0 ? value[i] / sum * SparseWeights::kScale : 0));
     }
+    if (l > 0) drop_level_zero_copies(levels_[0], w);
   }
 }
 
@@ -234,7 +330,7 @@ void SkinningPyramid::interpolate_vertex(int v, float s, BlendWeights& out) cons
   float wt[32];
   int n = 0;
   auto add = [&](int level, float factor) {
-    const SparseWeights& w = levels_[size_t(level)];
+    const SparseWeights& w = stored_level(level, v);
     for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) {
       int k = 0;
       while (k < n && reg[k] != w.region[i]) ++k;
@@ -258,16 +354,18 @@ void SkinningPyramid::interpolate_vertex(int v, float s, BlendWeights& out) cons
   }
   float sum = 0;
   for (int a = 0; a < std::min(n, S); ++a) sum += wt[a];
+  // Quantized so that the slots sum to exactly 1: the rounding goes to the largest slot.
+  int total = 0;
   for (int a = 0; a < S; ++a) {
     const size_t at = size_t(v) * S + size_t(a);
-    if (a < n && sum > 0) {
-      out.region[at] = reg[a];
-      out.weight[at] = wt[a] / sum;
-    } else {
-      out.region[at] = uint16_t(K_);
-      out.weight[at] = 0.0f;
-    }
+    const bool used = a < n && sum > 0;
+    out.region[at] = used ? reg[a] : uint16_t(K_);
+    out.weight[at] = used ? uint16_t(std::lround(wt[a] / sum * SparseWeights::kScale)) : 0;
+    total += out.weight[at];
   }
+  if (sum > 0)
+    out.weight[size_t(v) * S] =
+        uint16_t(int(out.weight[size_t(v) * S]) + int(SparseWeights::kScale) - total);
 }
 
 void SkinningPyramid::interpolate(const std::vector<float>& s, BlendWeights& out) const {

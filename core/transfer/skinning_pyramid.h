@@ -1,6 +1,8 @@
 // Skinning weights for the stylization transfer (paper Section 4.3): level 0 is each region's
-// share of a vertex's faces; each further level is Laplacian-smoothed with twice the iterations
-// of the one before. Weights are sparse (a vertex holds only the regions that reach it).
+// share of a vertex's faces; each further level diffuses it (heat flow with the cotangent
+// Laplacian) for twice the time of the one before, so a blend is as wide in the scan's units
+// wherever its triangles are small or large. Weights are sparse (a vertex holds only the regions
+// that reach it).
 #pragma once
 
 #include <cstdint>
@@ -26,16 +28,20 @@ struct SparseWeights {
 struct BlendWeights {
   static constexpr int kSlots = 4;
   std::vector<uint16_t> region;  // #V * kSlots
-  std::vector<float> weight;     // #V * kSlots (0 in unused slots)
+  // #V * kSlots, quantized as the levels are (weight / 65535, 0 in unused slots); a vertex's
+  // slots sum to exactly 65535.
+  std::vector<uint16_t> weight;
+  float weight_of(size_t i) const { return float(weight[i]) / SparseWeights::kScale; }
 };
 
 struct PyramidOptions {
-  int levels = 9;  // level 0 (unsmoothed) plus 8 levels, Jacobi iterations doubling per level
-  // Blend width of smoothing s = 1 as a fraction of sqrt(surface area): about 23 sweeps on a
+  int levels = 9;  // level 0 (unsmoothed) plus 8 levels, the diffusion time doubling per level
+  // Blend width of smoothing s = 1 as a fraction of sqrt(surface area): about 23 sweeps' worth
+  // (Jacobi sweeps on a regular mesh of the mean edge; iterations() counts in them) on a
   // 30k-vertex head. A level's width grows as sqrt(iterations), so s reads the same on any
   // resolution: s = 2 is twice as wide as s = 1.
   double default_width = 0.03;
-  // Cap on the last level's total sweeps, for set-up time: at 375k vertices it limits the widest
+  // Cap on the last level's sweeps' worth, for set-up time: at 375k vertices it limits the widest
   // blend to about s = 1.3 (a 30k mesh reaches about s = 2.4).
   int max_iterations = 480;
   float drop_below = 1e-3f;  // weights below this are dropped (and the rest renormalized)
@@ -50,7 +56,14 @@ class SkinningPyramid {
 
   int levels() const { return int(levels_.size()); }
   int region_count() const { return K_; }  // slot K is outside
+  // Level l's weights. A vertex with no entries at a level l > 0 has level 0's there (one
+  // region at weight 1: farther from every border than the level's blend reaches).
   const SparseWeights& level(int l) const { return levels_[size_t(l)]; }
+  // The level that holds vertex v's weights at level l: l, or 0 where l has none for v.
+  const SparseWeights& stored_level(int l, int v) const {
+    const SparseWeights& w = levels_[size_t(l)];
+    return w.offsets[size_t(v)] == w.offsets[size_t(v) + 1] ? levels_[0] : w;
+  }
   const std::vector<int>& iterations() const { return iterations_; }  // total per level
   // Blend width of each level in units of the default width (level 0 = 0).
   const std::vector<float>& level_widths() const { return level_width_; }

@@ -464,14 +464,21 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 10
 
 
-def uniform_laplacian(D, F):
-    """Each row of D less the mean of its neighbours' rows (across the edges of F)."""
-    edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1), axis=0)
-    degree = np.bincount(edges.ravel(), minlength=len(D)).astype(float)
+def cotangent_laplacian(V, F, D):
+    """Each row of D less its neighbours' (cotangent weights, per unit of the vertex's
+    barycentric area) times the mean vertex area: a length, and the same for a smooth field on
+    small triangles as on large ones."""
     around = np.zeros_like(D)
-    np.add.at(around, edges[:, 0], D[edges[:, 1]])
-    np.add.at(around, edges[:, 1], D[edges[:, 0]])
-    return D - around / degree[:, None]
+    area = np.zeros(len(V))
+    doubled = np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    for k in range(3):
+        i, j, o = F[:, k], F[:, (k + 1) % 3], F[:, (k + 2) % 3]
+        a, b = V[i] - V[o], V[j] - V[o]
+        w = 0.5 * np.einsum("ij,ij->i", a, b) / np.maximum(np.linalg.norm(np.cross(a, b), axis=1), 1e-300)
+        np.add.at(around, i, w[:, None] * (D[i] - D[j]))
+        np.add.at(around, j, w[:, None] * (D[j] - D[i]))
+        np.add.at(area, F[:, k], doubled / 6)
+    return around / np.maximum(area, 1e-300)[:, None] * area.mean()
 
 
 def plane_interior(F, labels, n_vertices):
@@ -487,8 +494,10 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     """The main job (the built-in bust, the face template, `sculpted`): inside each plane the
     displacement stays smooth. With four anchor-correction weights per vertex, dimples showed
     where a fifth anchor took over (forehead, cheeks in the renders): the 99.9th percentile of the
-    displacement's uniform Laplacian over the planes' interior vertices was 1.33e-3 of the
-    diagonal; with five it is 1.06e-3."""
+    displacement's cotangent Laplacian over the planes' interior vertices was 5.2e-3 of the
+    diagonal; with five it is 4.3e-3. (A uniform Laplacian, which this test measured first, also
+    grows where a smooth field meets triangles of uneven size: it read the metric skinning
+    weights' wider blends on the bust's small triangles as 1.49e-3 against 1.06e-3.)"""
     V, F, _ = lanteri.builtin_head()
     fit = lanteri.fit_template(V, F)
     labels = np.asarray(fit.labels)
@@ -496,8 +505,8 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     s = lanteri.Stylizer(V, F, labels, landmarks)
     s.apply_look(lanteri.preset("sculpted"))
     D = np.array(s.update(), dtype=np.float64) - V
-    roughness = np.linalg.norm(uniform_laplacian(D, F), axis=1)
+    roughness = np.linalg.norm(cotangent_laplacian(V, F, D), axis=1)
     inside = plane_interior(F, labels, len(V))
     assert inside.sum() > 5000
     diagonal = np.linalg.norm(V.max(0) - V.min(0))
-    assert np.percentile(roughness[inside], 99.9) <= 1.2e-3 * diagonal
+    assert np.percentile(roughness[inside], 99.9) <= 4.7e-3 * diagonal

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "test_meshes.h"
@@ -94,10 +95,10 @@ TEST(SkinningPyramid, EveryLevelIsAPartitionOfUnityAndSupportGrows) {
     int previous_support = -1;
     for (int l = 0; l < p.levels(); ++l) {
       SCOPED_TRACE("level " + std::to_string(l));
-      const SparseWeights& w = p.level(l);
-      ASSERT_EQ(w.offsets.size(), size_t(nV) + 1);
+      ASSERT_EQ(p.level(l).offsets.size(), size_t(nV) + 1);
       int support = 0;
       for (int v = 0; v < nV; ++v) {
+        const SparseWeights& w = p.stored_level(l, v);
         double sum = 0;
         for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i) {
           EXPECT_GE(w.weight_of(i), 0.0f);
@@ -141,7 +142,8 @@ TEST(SkinningPyramid, IterationsDoublePerLevel) {
   }
 }
 
-// The weights depend on the mesh's connectivity and its relative radius only, not its units.
+// The weights do not depend on the units: the diffusion runs in units of the mean edge, so a
+// scaled mesh gives the same weights up to float rounding and the solver's tolerance.
 TEST(SkinningPyramid, ScaleInvariant) {
   for (const auto& c : corpus()) {
     SCOPED_TRACE(c.mesh.name);
@@ -151,13 +153,59 @@ TEST(SkinningPyramid, ScaleInvariant) {
       const MatrixX3d V = c.mesh.V * s;
       const SkinningPyramid scaled(V, c.mesh.F, topo, c.labels, c.K);
       EXPECT_EQ(scaled.iterations(), base.iterations()) << "scale " << s;
-      for (int l = 0; l < base.levels(); ++l) {
-        EXPECT_EQ(scaled.level(l).offsets, base.level(l).offsets);
-        EXPECT_EQ(scaled.level(l).region, base.level(l).region);
-        EXPECT_EQ(scaled.level(l).weight, base.level(l).weight);
-      }
+      for (int l = 0; l < base.levels(); ++l)
+        for (int v = 0; v < int(V.rows()); ++v) {
+          const auto a = weights_at(base.stored_level(l, v), v),
+                     b = weights_at(scaled.stored_level(l, v), v);
+          for (int r = 0; r <= c.K; ++r) {
+            const float wa = a.count(r) ? a.at(r) : 0.0f, wb = b.count(r) ? b.at(r) : 0.0f;
+            ASSERT_NEAR(wa, wb, 2e-3) << "scale " << s << " level " << l << " vertex " << v;
+          }
+        }
     }
   }
+}
+
+// A blend is as wide in space on small triangles as on large ones. Two copies of one unit
+// square, side by side: a coarse grid and a grid of three times the density, each cut in two
+// at y = 1/2. Where the coarse grid's vertices coincide with the fine one's, the weights agree
+// at every level whose blend spans more than a coarse cell. Jacobi sweeps spread one ring each,
+// so the fine copy's blend came out three times narrower (weights 0.35-0.42 apart; now
+// 0.006-0.012).
+TEST(SkinningPyramid, BlendWidthIsMetricNotInRings) {
+  const int n = 12;
+  const NamedMesh coarse = test::grid(n, 1.0 / n), fine = test::grid(3 * n, 1.0 / (3 * n));
+  MatrixX3d V(coarse.V.rows() + fine.V.rows(), 3);
+  V << coarse.V, fine.V.rowwise() + Eigen::RowVector3d(2, 0, 0);
+  MatrixX3i F(coarse.F.rows() + fine.F.rows(), 3);
+  F << coarse.F, fine.F.array() + int(coarse.V.rows());
+  std::vector<int> labels;
+  for (int f = 0; f < int(F.rows()); ++f) {
+    const double y = (V.row(F(f, 0)) + V.row(F(f, 1)) + V.row(F(f, 2))).y() / 3.0;
+    labels.push_back(y < 0.5 ? 0 : 1);
+  }
+  const SurfaceTopology topo(F, int(V.rows()));
+  const SkinningPyramid p(V, F, topo, labels, 2);
+  // The blend's standard deviation in mean edges is sqrt(n_l / 2); the mean edge is the fine
+  // grid's (it has nine times the edges), a third of a coarse cell.
+  int checked = 0;
+  for (int l = 1; l < p.levels(); ++l) {
+    if (std::sqrt(p.iterations()[size_t(l)] / 2.0) < 3.0 * 1.1) continue;
+    SCOPED_TRACE("level " + std::to_string(l));
+    double worst = 0;
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) {
+        const int c = test::grid_vertex(n, i, j),
+                  f = int(coarse.V.rows()) + test::grid_vertex(3 * n, 3 * i, 3 * j);
+        const auto wc = weights_at(p.stored_level(l, c), c),
+                   wf = weights_at(p.stored_level(l, f), f);
+        const double a = wc.count(1) ? wc.at(1) : 0.0, b = wf.count(1) ? wf.at(1) : 0.0;
+        worst = std::max(worst, std::abs(a - b));
+      }
+    EXPECT_LT(worst, 0.03);
+    ++checked;
+  }
+  EXPECT_GE(checked, 2) << "the pyramid should have wide levels on this mesh";
 }
 
 // Top kSlots of a level's weights at v, renormalized (what interpolate must give at s = level).
@@ -180,7 +228,7 @@ std::map<int, float> slots_at(const BlendWeights& b, int v) {
   std::map<int, float> out;
   for (int s = 0; s < BlendWeights::kSlots; ++s) {
     const size_t at = size_t(v) * BlendWeights::kSlots + size_t(s);
-    if (b.weight[at] > 0) out[b.region[at]] += b.weight[at];
+    if (b.weight[at] > 0) out[b.region[at]] += b.weight_of(at);
   }
   return out;
 }
@@ -199,13 +247,16 @@ TEST(SkinningPyramid, InterpolateAtALevelIsThatLevelsTopSlots) {
       ASSERT_EQ(b.weight.size(), size_t(nV) * BlendWeights::kSlots);
       for (int v = 0; v < nV; ++v) {
         bool tie = false;
-        const auto expected = top_slots(p.level(l), v, &tie);
-        truncated += p.level(l).offsets[size_t(v) + 1] - p.level(l).offsets[size_t(v)] >
-                     uint32_t(BlendWeights::kSlots);
+        const SparseWeights& w = p.stored_level(l, v);
+        const auto expected = top_slots(w, v, &tie);
+        truncated +=
+            w.offsets[size_t(v) + 1] - w.offsets[size_t(v)] > uint32_t(BlendWeights::kSlots);
         if (tie) continue;
         const auto got = slots_at(b, v);
         ASSERT_EQ(got.size(), expected.size()) << "vertex " << v;
-        for (const auto& [r, w] : expected) EXPECT_NEAR(got.at(r), w, 1e-6) << "vertex " << v;
+        // Quantized: half a step each, and the largest slot takes up the rounding.
+        for (const auto& [r, w] : expected)
+          EXPECT_NEAR(got.at(r), w, 2.5 * kQuantum) << "vertex " << v;
       }
     }
     RecordProperty("vertices_with_more_than_4_regions", truncated);
@@ -227,7 +278,7 @@ TEST(SkinningPyramid, InterpolateBetweenLevelsAndOnASubset) {
     for (int v = 0; v < nV; ++v) {
       double sum = 0;
       for (int k = 0; k < BlendWeights::kSlots; ++k) {
-        const float w = full.weight[size_t(v) * BlendWeights::kSlots + size_t(k)];
+        const float w = full.weight_of(size_t(v) * BlendWeights::kSlots + size_t(k));
         EXPECT_GE(w, 0.0f);
         sum += w;
       }
