@@ -344,16 +344,25 @@ void SkinningPyramid::interpolate_vertex(int v, float s, BlendWeights& out) cons
   };
   add(l0, 1.0f - t);
   if (t > 0 && l1 != l0) add(l1, t);
-  // Keep the S largest.
-  for (int a = 0; a < std::min(n, S); ++a) {
+  // Keep the S largest, less the next one: a plain cut jumps where a fifth region overtakes the
+  // fourth, and on the face template's small planes (the philtrum between the nose wings and the
+  // upper lip) five overlap, so the jump folded triangles (32 on an ICT head with `sculpted`).
+  for (int a = 0; a < std::min(n, S + 1); ++a) {
     int best = a;
     for (int b = a + 1; b < n; ++b)
       if (wt[b] > wt[best]) best = b;
     std::swap(wt[a], wt[best]);
     std::swap(reg[a], reg[best]);
   }
+  const float next = n > S ? wt[S] : 0.0f;
   float sum = 0;
-  for (int a = 0; a < std::min(n, S); ++a) sum += wt[a];
+  for (int a = 0; a < std::min(n, S); ++a) sum += wt[a] - next;
+  if (sum > 0) {
+    for (int a = 0; a < std::min(n, S); ++a) wt[a] -= next;
+  } else {  // S + 1 equal weights: a plain cut
+    sum = 0;
+    for (int a = 0; a < std::min(n, S); ++a) sum += wt[a];
+  }
   // Quantized so that the slots sum to exactly 1: the rounding goes to the largest slot.
   int total = 0;
   for (int a = 0; a < S; ++a) {

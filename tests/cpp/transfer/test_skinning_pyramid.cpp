@@ -208,7 +208,8 @@ TEST(SkinningPyramid, BlendWidthIsMetricNotInRings) {
   EXPECT_GE(checked, 2) << "the pyramid should have wide levels on this mesh";
 }
 
-// Top kSlots of a level's weights at v, renormalized (what interpolate must give at s = level).
+// Top kSlots of a level's weights at v less the next largest, renormalized (what interpolate must
+// give at s = level; a plain cut would jump where a fifth region overtakes the fourth).
 std::map<int, float> top_slots(const SparseWeights& w, int v, bool* tie) {
   std::vector<std::pair<float, int>> list;
   for (uint32_t i = w.offsets[size_t(v)]; i < w.offsets[size_t(v) + 1]; ++i)
@@ -216,11 +217,13 @@ std::map<int, float> top_slots(const SparseWeights& w, int v, bool* tie) {
   std::sort(list.begin(), list.end(), std::greater<>());
   const size_t S = BlendWeights::kSlots;
   *tie = list.size() > S && std::abs(list[S - 1].first - list[S].first) < 1e-7f;
+  const float next = list.size() > S ? list[S].first : 0.0f;
   list.resize(std::min(list.size(), S));
   float sum = 0;
-  for (const auto& [x, r] : list) sum += x;
+  for (const auto& [x, r] : list) sum += x - next;
   std::map<int, float> out;
-  for (const auto& [x, r] : list) out[r] = x / sum;
+  for (const auto& [x, r] : list)
+    if (x > next) out[r] = (x - next) / sum;
   return out;
 }
 
