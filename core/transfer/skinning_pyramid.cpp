@@ -145,7 +145,10 @@ class BandDiffusion {
   float weight(int i) const { return x_[i]; }
 
  private:
-  // Relative residual. Tighter costs set-up time and changes no figure of bench/bench_look.py.
+  // Relative residual |r| / |b|: it leaves the weights a few 1e-3 from the exact step (a smooth
+  // error; a model of a straight border gives 2-4e-3). 1e-4 cost about 40 % more set-up at 375k,
+  // and 1e-3 (with 3.5 sigmas) opened bench/bench_look.py's planes by the same angles within
+  // 0.04 degree.
   static constexpr float kTolerance = 2e-3f;
   int n_;
   Eigen::VectorXf x_, mass_, held_, degree_;
@@ -231,8 +234,10 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
   // cannot change the weights.
   const MatrixX3d X = V / std::max(mean_edge, 1e-300);
   auto diffusion_time = [&](int l) { return 0.25 * double(iterations_[size_t(l)]); };
-  // Past kBandSigmas standard deviations sqrt(2 t) of the widest level a weight changes by less
-  // than the drop threshold, so each domain's solve stays within that distance of its border.
+  // Each domain's solve stays within kBandSigmas standard deviations sqrt(2 t) of the widest level
+  // of its border (along the edges, which is at least the distance on the surface). Implicit steps
+  // leave exponential tails, so the weight there is still 2-3e-3, which the band's edge cuts: on a
+  // head at lambda_d 2.3 that step is about 0.02 mm; 4 sigmas would cost a third more set-up.
   auto band_radius = [&](int l) { return kBandSigmas * std::sqrt(2.0 * diffusion_time(l)) + 2.0; };
   ParallelProgress steps(progress, D);
 #pragma omp parallel

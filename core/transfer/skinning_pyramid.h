@@ -56,8 +56,9 @@ class SkinningPyramid {
 
   int levels() const { return int(levels_.size()); }
   int region_count() const { return K_; }  // slot K is outside
-  // Level l's weights. A vertex with no entries at a level l > 0 has level 0's there (one
-  // region at weight 1: farther from every border than the level's blend reaches).
+  // Level l's weights as stored. A vertex with no entries at a level l > 0 has level 0's there
+  // (one region at weight 1: farther from every border than the level's blend reaches), so
+  // read a vertex's weights through stored_level.
   const SparseWeights& level(int l) const { return levels_[size_t(l)]; }
   // The level that holds vertex v's weights at level l: l, or 0 where l has none for v.
   const SparseWeights& stored_level(int l, int v) const {
@@ -71,8 +72,9 @@ class SkinningPyramid {
   size_t bytes() const;
 
   // Fills `out` for all (or the listed) vertices at smoothing s (#V blend widths, 1 = default,
-  // clamped to [0, max_smoothing()]): the two nearest levels interpolated, top kSlots kept,
-  // renormalized.
+  // clamped to [0, max_smoothing()]): the two nearest levels interpolated, the kSlots largest
+  // kept less the next largest (so the weights stay continuous where regions trade places),
+  // renormalized and quantized.
   void interpolate(const std::vector<float>& s, BlendWeights& out) const;
   void interpolate(const std::vector<float>& s, const std::vector<int>& vertices,
                    BlendWeights& out) const;

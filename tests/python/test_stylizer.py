@@ -474,7 +474,8 @@ def cotangent_laplacian(V, F, D):
     for k in range(3):
         i, j, o = F[:, k], F[:, (k + 1) % 3], F[:, (k + 2) % 3]
         a, b = V[i] - V[o], V[j] - V[o]
-        w = 0.5 * np.einsum("ij,ij->i", a, b) / np.maximum(np.linalg.norm(np.cross(a, b), axis=1), 1e-300)
+        w = np.clip(0.5 * np.einsum("ij,ij->i", a, b)
+                    / np.maximum(np.linalg.norm(np.cross(a, b), axis=1), 1e-300), -1e3, 1e3)
         np.add.at(around, i, w[:, None] * (D[i] - D[j]))
         np.add.at(around, j, w[:, None] * (D[j] - D[i]))
         np.add.at(area, F[:, k], doubled / 6)
@@ -494,10 +495,12 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     """The main job (the built-in bust, the face template, `sculpted`): inside each plane the
     displacement stays smooth. With four anchor-correction weights per vertex, dimples showed
     where a fifth anchor took over (forehead, cheeks in the renders): the 99.9th percentile of the
-    displacement's cotangent Laplacian over the planes' interior vertices was 5.2e-3 of the
-    diagonal; with five it is 4.3e-3. (A uniform Laplacian, which this test measured first, also
-    grows where a smooth field meets triangles of uneven size: it read the metric skinning
-    weights' wider blends on the bust's small triangles as 1.49e-3 against 1.06e-3.)"""
+    displacement's cotangent Laplacian over the planes' interior vertices, in units of the
+    diagonal, is 4.9e-3 with four and 3.1e-3 with five (5.6e-3 and 4.25e-3 while the skinning
+    weights were Jacobi-smoothed and the blend cut its fifth region plainly). A uniform Laplacian,
+    which this test measured first, also grows where a smooth field meets triangles of uneven
+    size: it read the metric weights' wider blends on the bust's small triangles as 1.49e-3
+    against 1.06e-3."""
     V, F, _ = lanteri.builtin_head()
     fit = lanteri.fit_template(V, F)
     labels = np.asarray(fit.labels)
@@ -509,4 +512,4 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     inside = plane_interior(F, labels, len(V))
     assert inside.sum() > 5000
     diagonal = np.linalg.norm(V.max(0) - V.min(0))
-    assert np.percentile(roughness[inside], 99.9) <= 4.7e-3 * diagonal
+    assert np.percentile(roughness[inside], 99.9) <= 4.0e-3 * diagonal

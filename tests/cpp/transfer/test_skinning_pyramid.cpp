@@ -1,4 +1,4 @@
-// transfer/skinning_pyramid.h: level 0 face shares, Laplacian-smoothed levels, interpolation.
+// transfer/skinning_pyramid.h: level 0 face shares, diffused levels, interpolation.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -96,6 +96,14 @@ TEST(SkinningPyramid, EveryLevelIsAPartitionOfUnityAndSupportGrows) {
     for (int l = 0; l < p.levels(); ++l) {
       SCOPED_TRACE("level " + std::to_string(l));
       ASSERT_EQ(p.level(l).offsets.size(), size_t(nV) + 1);
+      // A level stores nothing for a vertex it leaves as level 0 has it, and only for those.
+      if (l > 0)
+        for (int v = 0; v < nV; ++v)
+          if (p.level(l).offsets[size_t(v)] == p.level(l).offsets[size_t(v) + 1]) {
+            const auto zero = weights_at(p.level(0), v);
+            ASSERT_EQ(zero.size(), 1u) << "vertex " << v;
+            EXPECT_EQ(zero.begin()->second, 1.0f) << "vertex " << v;
+          }
       int support = 0;
       for (int v = 0; v < nV; ++v) {
         const SparseWeights& w = p.stored_level(l, v);
@@ -278,14 +286,12 @@ TEST(SkinningPyramid, InterpolateBetweenLevelsAndOnASubset) {
       s[size_t(v)] = -0.5f + float(v % 17) * (p.max_smoothing() + 1.0f) / 16.0f;
     BlendWeights full;
     p.interpolate(s, full);
+    // Quantized, each vertex's slots sum to exactly one.
     for (int v = 0; v < nV; ++v) {
-      double sum = 0;
-      for (int k = 0; k < BlendWeights::kSlots; ++k) {
-        const float w = full.weight_of(size_t(v) * BlendWeights::kSlots + size_t(k));
-        EXPECT_GE(w, 0.0f);
-        sum += w;
-      }
-      EXPECT_NEAR(sum, 1.0, 1e-5) << "vertex " << v;
+      int sum = 0;
+      for (int k = 0; k < BlendWeights::kSlots; ++k)
+        sum += full.weight[size_t(v) * BlendWeights::kSlots + size_t(k)];
+      EXPECT_EQ(sum, int(SparseWeights::kScale)) << "vertex " << v;
     }
     // Refreshing a subset in place gives the same slots as the full pass.
     BlendWeights part;
