@@ -36,7 +36,8 @@ float domain_share(const SurfaceTopology& topo, const std::vector<int>& labels, 
   return e > b ? float(mine) / float(e - b) : 0.0f;
 }
 
-// The vertices within `radius` (along the mesh's edges) of a domain's border vertices (share
+// The vertices within `radius` (in units of `unit`, along the mesh's edges) of a domain's border
+// vertices (share
 // strictly below 1), both into and out of the domain, nearest first: Dijkstra, so every level's
 // band is a prefix. `local_of` (-1 outside) gets each one's index, `distance` its distance.
 struct Band {
@@ -45,9 +46,9 @@ struct Band {
 };
 
 template <typename Share>
-Band border_band(const MatrixX3d& X, const SurfaceTopology& topo, const std::vector<int>& verts,
-                 const Share& share, double radius, std::vector<int>& local_of,
-                 std::vector<double>& distance) {
+Band border_band(const MatrixX3d& V, double unit, const SurfaceTopology& topo,
+                 const std::vector<int>& verts, const Share& share, double radius,
+                 std::vector<int>& local_of, std::vector<double>& distance) {
   Band band;
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
@@ -67,7 +68,7 @@ Band border_band(const MatrixX3d& X, const SurfaceTopology& topo, const std::vec
          j < topo.vertex_vertex_offsets[size_t(v) + 1]; ++j) {
       const int u = topo.vertex_vertices[size_t(j)];
       if (local_of[size_t(u)] >= 0) continue;
-      const double du = dv + (X.row(v) - X.row(u)).norm();
+      const double du = dv + (V.row(v) - V.row(u)).norm() / unit;
       if (du <= radius && (distance[size_t(u)] < 0 || du < distance[size_t(u)])) {
         distance[size_t(u)] = du;
         queue.push({du, u});
@@ -86,8 +87,10 @@ Band border_band(const MatrixX3d& X, const SurfaceTopology& topo, const std::vec
 class BandDiffusion {
  public:
   template <typename Share>
-  BandDiffusion(const MatrixX3d& X, const MatrixX3i& F, const SurfaceTopology& topo,
-                const Band& band, const std::vector<int>& local_of, const Share& share)
+  // Masses in units of unit^2 (the face areas given), so that times are too.
+  BandDiffusion(const MatrixX3d& V, const MatrixX3i& F, const Eigen::VectorXd& area, double unit,
+                const SurfaceTopology& topo, const Band& band, const std::vector<int>& local_of,
+                const Share& share)
       : n_(int(band.vertices.size())), x_(n_), mass_(n_), held_(n_) {
     mass_.setZero();
     held_.setZero();
@@ -99,9 +102,8 @@ class BandDiffusion {
       for (int a = topo.vertex_face_offsets[size_t(v)]; a < topo.vertex_face_offsets[size_t(v) + 1];
            ++a) {
         const int f = topo.vertex_faces[size_t(a)];
-        const Vec3 e1 = X.row(F(f, 1)) - X.row(F(f, 0)), e2 = X.row(F(f, 2)) - X.row(F(f, 0));
-        mass_[i] += float(e1.cross(e2).norm() / 6.0);
-        const auto w = half_cotangents(X, F, f);
+        mass_[i] += float(area[f] / (3.0 * unit * unit));
+        const auto w = half_cotangents(V, F, f);  // free of units
         for (int k = 0; k < 3; ++k) {
           const int p = F(f, k), q = F(f, (k + 1) % 3);
           const float c = float(std::max(0.0, w[size_t(k)]));
@@ -230,9 +232,9 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
   std::vector<std::vector<std::vector<Entry>>> entries(
       static_cast<size_t>(levels_used), std::vector<std::vector<Entry>>(static_cast<size_t>(D)));
   // Level l diffuses for time t_l = n_l h^2 / 4 (h the mean edge): what n_l Jacobi sweeps do on a
-  // regular mesh of edge h. Each vertex scales by h (positions, masses, times), so the units
+  // regular mesh of edge h. Distances, masses and times are in units of h, so the scan's units
   // cannot change the weights.
-  const MatrixX3d X = V / std::max(mean_edge, 1e-300);
+  const double unit = std::max(mean_edge, 1e-300);
   auto diffusion_time = [&](int l) { return 0.25 * double(iterations_[size_t(l)]); };
   // Each domain's solve stays within kBandSigmas standard deviations sqrt(2 t) of the widest level
   // of its border (along the edges, which is at least the distance on the surface). Implicit steps
@@ -250,9 +252,9 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       if (!steps.step() || verts.empty()) continue;
       auto share = [&](int v) { return domain_share(topo, labels, K, d, v); };
       for (int v : verts) entries[0][size_t(d)].push_back({v, share(v)});
-      const Band band =
-          border_band(X, topo, verts, share, band_radius(levels_used - 1), local_of, distance);
-      BandDiffusion diffusion(X, F, topo, band, local_of, share);
+      const Band band = border_band(V, unit, topo, verts, share, band_radius(levels_used - 1),
+                                    local_of, distance);
+      BandDiffusion diffusion(V, F, geom.area, unit, topo, band, local_of, share);
       for (int l = 1; l < levels_used && steps.poll(); ++l) {
         const int m =
             int(std::upper_bound(band.distance.begin(), band.distance.end(), band_radius(l)) -
