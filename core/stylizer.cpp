@@ -476,33 +476,36 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
 }
 
 void Stylizer::settle_correction(bool cold, bool interactive) {
-  // Scale down the folding regions' correction and redo only their vertices, until nothing
-  // folds; then, as the Lanteri constraints see the scaled correction, re-solve (warm) once and
-  // check again.
+  // Scale down the folding regions' correction until nothing folds. The Lanteri constraints see
+  // the correction, so with them on each of the first kSolves scalings is followed by a warm
+  // re-solve and a whole blend, which the next check then reads; later scalings redo only the
+  // scaled regions' vertices, and their check only the faces those moved.
   constexpr int kPasses = 6, kSolves = 2;
-  for (int round = 0; round < kSolves; ++round) {
-    bool scaled = false;
-    while (timings_.unfold_passes < kPasses) {
-      const std::vector<char> hit = unfold(scaled);
-      if (hit.empty()) break;
-      ++timings_.unfold_passes;
+  const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
+  int solves = 0;
+  bool moved_only = false;
+  while (timings_.unfold_passes < kPasses) {
+    const std::vector<char> hit = unfold(moved_only);
+    if (hit.empty()) break;
+    ++timings_.unfold_passes;
+    if (resolve && solves < kSolves) {
+      solver_->set_correction_scale(unfold_scale_);
+      if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
+      const int iterations = last_solved_ ? last_solve_.iterations : 0;
+      last_solve_ = solve_coarse(cold, interactive);
+      scaled_state_ = solver_->state();
+      last_solve_.iterations += iterations;
+      last_solved_ = true;
+      ++solves;
+      refresh_transforms();
+      blend();
+      moved_only = false;
+    } else {
       blend(&hit);
-      scaled = true;
+      moved_only = true;
     }
-    if (!scaled || !params_.coarse.lanteri || !solver_->has_lanteri_constraints()) {
-      if (round == 0) scaled_state_.clear();  // nothing folded: no re-solve to start
-      return;
-    }
-    solver_->set_correction_scale(unfold_scale_);
-    if (round == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
-    const int iterations = last_solved_ ? last_solve_.iterations : 0;
-    last_solve_ = solve_coarse(cold, interactive);
-    scaled_state_ = solver_->state();
-    last_solve_.iterations += iterations;
-    last_solved_ = true;
-    refresh_transforms();
-    blend();
   }
+  if (solves == 0) scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
 }
 
 SolveReport Stylizer::solve_coarse(bool converge, bool interactive) {
