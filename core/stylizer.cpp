@@ -390,6 +390,8 @@ Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
   for (int s = 0; s < S; ++s) {
     if (q[s] == 0) continue;
     const int r = reg[s];
+    // In double, not BlendWeights::weight_of's float: the slots' integers sum to exactly kScale,
+    // so the weights sum to 1 within 1e-16 and lambda_d = 0 gives the scan back bit for bit.
     const double w = double(q[s]) / SparseWeights::kScale;
     y += w * transforms_[size_t(r)](x);
     if (corrected && r < K && unfold_scale_[size_t(r)] > 0)
