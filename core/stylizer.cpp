@@ -478,10 +478,12 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
 }
 
 void Stylizer::settle_correction(bool cold, bool interactive) {
-  // Scale down the folding regions' correction until nothing folds. The Lanteri constraints see
-  // the correction, so with them on each of the first kSolves scalings is followed by a warm
-  // re-solve and a whole blend, which the next check then reads; later scalings redo only the
-  // scaled regions' vertices, and their check only the faces those moved.
+  // Scale down the folding regions' correction until nothing folds (at most kPasses scalings;
+  // the last is not checked again). The Lanteri constraints see the correction, so with them on
+  // each of the first kSolves scalings is followed by a warm re-solve and a whole blend, which
+  // the next check then reads; later scalings redo only the scaled regions' vertices, and their
+  // check only the faces those moved, and leave the constraints solved with the scale of the
+  // last re-solve.
   constexpr int kPasses = 6, kSolves = 2;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
   int solves = 0;

@@ -99,9 +99,10 @@ class Stylizer {
   // Scales down the folding regions' correction and returns them (moved_only: only faces with a
   // vertex the last incremental blend moved are checked).
   std::vector<char> unfold(bool moved_only);
-  // Unfold passes, then a re-solve for the Lanteri constraints; cold (the first update, a
-  // one-shot result such as the CLI's): the re-solve converges as fully as the first solve;
-  // interactive: it is capped like the update's own solve.
+  // Unfold passes; with the Lanteri constraints on, each of the first two is followed by a
+  // re-solve and a whole blend. cold (the first update, a one-shot result such as the CLI's): a
+  // re-solve converges as fully as the first solve; interactive: it is capped like the update's
+  // own solve.
   void settle_correction(bool cold, bool interactive);
   // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
   // stopped it short.
