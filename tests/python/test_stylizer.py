@@ -457,11 +457,12 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     moved = np.linalg.norm(coarse, axis=1)
     big = moved >= 0.1 * moved.max()
     error = np.linalg.norm(P[anchors] - V[anchors] - coarse, axis=1)[big] / moved[big]
-    # Regression figures on this head (seed 3): median 0.33, 8 well-shaped triangles flipped (the
-    # blend's own folds and noise standing across the surface; README, "The look, measured").
+    # Regression figures on this head (seed 3): median 0.31, no well-shaped triangle flipped
+    # (this comment read 8, written before the skinning weights diffused in the scan's units: the
+    # blend's own folds where the triangles are small; README, "The look, measured").
     assert np.median(error) < 0.4, np.median(error)
     flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
-    assert flipped[min_angles(V, F) >= 5.0].sum() <= 10
+    assert flipped[min_angles(V, F) >= 5.0].sum() <= 2
 
 
 def cotangent_laplacian(V, F, D):
