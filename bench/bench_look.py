@@ -13,8 +13,9 @@ vertices, cm and mm, chord tolerance 0.1 / 0.2 / 0.4) and each exaggeration lamb
 - max displacement: largest vertex motion relative to the bounding-box diagonal;
 - Lanteri: the largest relative change of the nine Appendix A measurements;
 - flips: well-shaped triangles (smallest corner >= 5 degrees) whose normal turns by over 90 degrees;
-  "facing": those of them that face the way the surface does (within 60 degrees of the mean
-  normal at their corners), the rest being scan noise that stands across the surface.
+  "facing": those of them that face the surface's way (within 90 degrees of the mean normal at
+  their corners, as the faces the core's unfolding watches), the rest being scan noise that faces
+  against the surface, which a flip turns the surface's way.
 
 Transfer (at lambda_d = 2.3): for regions over 2 % of the area, the rotation of the refitted dense
 plane over the coarse plane's rotation (area-weighted mean and minimum), and at the anchors the
@@ -77,7 +78,7 @@ def well_shaped(V, F, min_degrees=5.0):
     return np.min(corners, axis=0) >= min_degrees
 
 
-def facing_the_surface(V, F, max_degrees=60.0):
+def facing_the_surface(V, F, max_degrees=90.0):
     """Faces within max_degrees of the mean of their corners' (area-weighted) vertex normals."""
     n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
     vertex = np.zeros_like(V)

@@ -78,16 +78,17 @@ void for_each_blend_region(const BlendWeights& w, int v, int K, Fn&& fn) {
   }
 }
 
-// The faces unfold() watches: their corners are all at least 1 degree, and they face the way the
-// surface does (within kMaxTilt of the mean normal at their corners). Needles (a scan's noisy
-// centroid splits) and noise standing across the surface flip under any smooth deformation that
-// shears them, whatever the correction does, and scaling a region's correction for them costs
-// the region its bend: on a 375k scan with noise, the flips' median tilt was 76 degrees.
+// The faces unfold() watches: their corners are all at least 1 degree, and they face the
+// surface's way (within 90 degrees of the mean normal at their corners). Needles (a scan's noisy
+// centroid splits) flip under any smooth deformation that shears them, whatever the correction
+// does, and a noise triangle that faces against the surface is turned the surface's way by a
+// flip. Those standing steeply across it are watched: a 60 degree limit, which the ring-wide
+// blend needed, left 4 of them flipped at lambda_d 2.3 on a noisy 375k head (the metric blend
+// scales for them at little cost: 1 flip, facing against, and the planes open 6.23 degrees
+// instead of 6.28).
 std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>& V,
                                               const MatrixX3i& F) {
-  constexpr double kMaxTilt = 60.0;  // degrees
   const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);
-  const double min_facing = std::cos(kMaxTilt * M_PI / 180.0);
   const MatrixX3d face_normal = face_geometry(V, F).normal;
   const MatrixX3d vertex_normal = vertex_normals(V, F);
   std::vector<std::array<int, 3>> out;
@@ -103,7 +104,7 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
     }
     Vec3 surface = Vec3::Zero();
     for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k));
-    ok = ok && face_normal.row(f).dot(surface) >= min_facing * surface.norm();
+    ok = ok && face_normal.row(f).dot(surface) > 0.0;
     if (ok) out.push_back({F(f, 0), F(f, 1), F(f, 2)});
   }
   out.shrink_to_fit();
