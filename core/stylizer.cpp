@@ -105,8 +105,13 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
     Vec3 surface = Vec3::Zero();
     for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k));
     ok = ok && face_normal.row(f).dot(surface) > 0.0;
-    if (ok) out.push_back({F(f, 0), F(f, 1), F(f, 2)});
+    if (!ok) continue;
+    // Each face starts at its smallest vertex (a rotation keeps its orientation), and the faces
+    // go in that vertex's order, so a check reads the first corner's positions in memory order.
+    const int k = F(f, 0) < F(f, 1) ? (F(f, 0) < F(f, 2) ? 0 : 2) : (F(f, 1) < F(f, 2) ? 1 : 2);
+    out.push_back({F(f, k), F(f, (k + 1) % 3), F(f, (k + 2) % 3)});
   }
+  std::sort(out.begin(), out.end());
   out.shrink_to_fit();
   return out;
 }
