@@ -108,8 +108,9 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
     if (!ok) continue;
     // Each face starts at its smallest vertex (a rotation keeps its orientation), and the faces
     // go in that vertex's order, so a check reads the first corner's positions in memory order.
-    const int k = F(f, 0) < F(f, 1) ? (F(f, 0) < F(f, 2) ? 0 : 2) : (F(f, 1) < F(f, 2) ? 1 : 2);
-    out.push_back({F(f, k), F(f, (k + 1) % 3), F(f, (k + 2) % 3)});
+    std::array<int, 3> face{F(f, 0), F(f, 1), F(f, 2)};
+    std::rotate(face.begin(), std::min_element(face.begin(), face.end()), face.end());
+    out.push_back(face);
   }
   std::sort(out.begin(), out.end());
   out.shrink_to_fit();

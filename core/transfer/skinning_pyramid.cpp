@@ -37,9 +37,9 @@ float domain_share(const SurfaceTopology& topo, const std::vector<int>& labels, 
 }
 
 // The vertices within `radius` (in units of `unit`, along the mesh's edges) of a domain's border
-// vertices (share
-// strictly below 1), both into and out of the domain, nearest first: Dijkstra, so every level's
-// band is a prefix. `local_of` (-1 outside) gets each one's index, `distance` its distance.
+// vertices (share strictly below 1), both into and out of the domain, nearest first: Dijkstra, so
+// every level's band is a prefix. `local_of` (-1 outside) gets each one's index, `distance` its
+// distance.
 struct Band {
   std::vector<int> vertices;
   std::vector<double> distance;  // ascending
