@@ -70,12 +70,13 @@ void region_centroid_area(const RegionShape& s, T const* const* x, double eps2, 
 // stabilizer, lambda_d w_ij s_ij beta (n_i . n_j - c0)^2 with c0 the rest cosine, leaves the
 // slope at rest as it is and bounds the opening: the pair's cosine cannot drop by more than
 // 1 / (2 beta) however strong the weight. A fourth residual sqrt(2 w beta) (n_i . n_j - c0).
+// beta is the pair's own (CoarseSolver::rest_cosines): nearly coplanar planes get a tighter bound.
 struct DihedralExaggerationResidual {
   RegionShape region_i, region_j;
   const double* weight;  // lambda_d * w_ij * s_ij
   double eps2;
   const double* rest_cosine = nullptr;  // c0 (null: no stabilizer)
-  double stabilizer = 0.0;              // beta
+  const double* stabilizer = nullptr;   // beta (null: no stabilizer)
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
     T ni[3], nj[3];
@@ -84,7 +85,8 @@ struct DihedralExaggerationResidual {
     const T s = T(std::sqrt(std::max(0.0, *weight)));
     for (int k = 0; k < 3; ++k) r[k] = s * (ni[k] + nj[k]);
     const double c0 = rest_cosine ? *rest_cosine : 0.0;
-    r[3] = T(std::sqrt(2.0 * std::max(0.0, *weight) * stabilizer)) *
+    const double beta = stabilizer ? *stabilizer : 0.0;
+    r[3] = T(std::sqrt(2.0 * std::max(0.0, *weight) * beta)) *
            (ni[0] * nj[0] + ni[1] * nj[1] + ni[2] * nj[2] - T(c0));
     return true;
   }
@@ -160,17 +162,32 @@ struct VertexResidual {
 };
 
 // E_normal: lambda_n / 2 |n_r - n0_r|^2.
+// With it, as a fourth residual, the dihedral term's turn stabilizer: t / 2 (1 - n_r . m_r)^2 with
+// m_r the region's rest normal and t proportional to the dihedral weights of the region's pairs
+// (CoarseSolver::apply_weights). Each pair's stabilizer bounds that pair alone; a region whose
+// every neighbour pulls it the same way (a ridge of planes turning together) added their pulls
+// and tipped into a second minimum, big regions turning 50 degrees and the dense mesh folding,
+// at lambda_d 2.9 on a 30k head that a 4 % change of the pair bound tipped either way. Quartic
+// in the angle, it is nothing at the few degrees a plane turns by design and grows fast past it.
+// The residual is sqrt(t) (1/2 |n_r - m_r|^2).
 struct NormalResidual {
   RegionShape region;
   double rest[3];
   const double* weight;  // lambda_n
   double eps2;
+  const double* turn_rest = nullptr;    // m_r (3; null: no turn stabilizer)
+  const double* turn_weight = nullptr;  // t
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
     T n[3];
     region_normal(region, x, eps2, n);
     const T s = T(std::sqrt(std::max(0.0, *weight)));
     for (int k = 0; k < 3; ++k) r[k] = s * (n[k] - T(rest[k]));
+    r[3] = T(0);
+    if (turn_rest && turn_weight) {
+      for (int k = 0; k < 3; ++k) r[3] += (n[k] - T(turn_rest[k])) * (n[k] - T(turn_rest[k]));
+      r[3] *= T(0.5 * std::sqrt(std::max(0.0, *turn_weight)));
+    }
     return true;
   }
 };

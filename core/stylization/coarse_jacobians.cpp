@@ -87,7 +87,7 @@ bool DihedralExaggerationCost::Evaluate(double const* const* x, double* r, doubl
   gi.evaluate(f_.region_i, x, blocks(), f_.eps2, J != nullptr);
   gj.evaluate(f_.region_j, x, blocks(), f_.eps2, J != nullptr);
   const double w = std::max(0.0, *f_.weight);
-  const double s = std::sqrt(w), t = std::sqrt(2.0 * w * f_.stabilizer);
+  const double s = std::sqrt(w), t = std::sqrt(2.0 * w * (f_.stabilizer ? *f_.stabilizer : 0.0));
   const V3 v = s * (gi.n + gj.n);
   r[0] = v[0], r[1] = v[1], r[2] = v[2];
   r[3] = t * (gi.n.dot(gj.n) - (f_.rest_cosine ? *f_.rest_cosine : 0.0));
@@ -143,9 +143,20 @@ bool NormalCost::Evaluate(double const* const* x, double* r, double** J) const {
   g.evaluate(f_.region, x, blocks(), f_.eps2, J != nullptr);
   const double s = std::sqrt(std::max(0.0, *f_.weight));
   for (int k = 0; k < 3; ++k) r[k] = s * (g.n[k] - f_.rest[k]);
+  V3 d = V3::Zero();  // the turn stabilizer: sqrt(t) (1/2 |n - m|^2)
+  double t = 0;
+  if (f_.turn_rest && f_.turn_weight) {
+    d = g.n - V3(f_.turn_rest[0], f_.turn_rest[1], f_.turn_rest[2]);
+    t = std::sqrt(std::max(0.0, *f_.turn_weight));
+  }
+  r[3] = 0.5 * t * d.squaredNorm();
   if (J)
     for (int b = 0; b < blocks(); ++b)
-      if (J[b]) store(J[b], M3(s * g.dn[size_t(b)]));
+      if (J[b]) {
+        store(J[b], M3(s * g.dn[size_t(b)]));
+        const Eigen::RowVector3d row = t * d.transpose() * g.dn[size_t(b)];
+        for (int k = 0; k < 3; ++k) J[b][9 + k] = row[k];
+      }
   return true;
 }
 

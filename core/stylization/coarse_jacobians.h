@@ -69,7 +69,7 @@ class AreaRatioCost final : public RegionCost {
 
 class NormalCost final : public RegionCost {
  public:
-  NormalCost(NormalResidual f, int blocks) : RegionCost(blocks, 3), f_(std::move(f)) {}
+  NormalCost(NormalResidual f, int blocks) : RegionCost(blocks, 4), f_(std::move(f)) {}
   bool Evaluate(double const* const* x, double* r, double** J) const override;
 
  private:

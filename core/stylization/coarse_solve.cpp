@@ -100,6 +100,7 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   for (int r = 0; r < K; ++r) plane_of(r, x_, rest_normal_[size_t(r)], rest_centroid_[size_t(r)]);
   w_dihedral_.assign(adj.size(), 0.0);
   w_planarity_.assign(size_t(K), 0.0);
+  w_turn_.assign(size_t(K), 0.0);
   quadrature_weights();
   rest_cosines();
   fit_rest_anchors();
@@ -197,8 +198,13 @@ void CoarseSolver::quadrature_weights() {
 void CoarseSolver::rest_cosines() {
   const auto& adj = abs_.graph.adjacency;
   rest_cosine_.resize(adj.size());
-  for (size_t p = 0; p < adj.size(); ++p)
+  stabilizer_.resize(adj.size());
+  for (size_t p = 0; p < adj.size(); ++p) {
     rest_cosine_[p] = rest_normal_[size_t(adj[p].i)].dot(rest_normal_[size_t(adj[p].j)]);
+    const double drop =
+        std::min(kPairDrop, kPairDropPerRest * (1.0 - rest_cosine_[p]) + kPairDropFloor);
+    stabilizer_[p] = 0.5 / drop;
+  }
 }
 
 void CoarseSolver::fit_rest_anchors() {
@@ -244,7 +250,7 @@ void CoarseSolver::build() {
                                    &w_dihedral_[p],
                                    eps2_,
                                    &rest_cosine_[p],
-                                   kDihedralStabilizer};
+                                   &stabilizer_[p]};
     term_blocks_["dihedral"].push_back(P.AddResidualBlock(
         new DihedralExaggerationCost(std::move(f), int(blocks.size())), nullptr, blocks));
   }
@@ -267,9 +273,11 @@ void CoarseSolver::build() {
         new AreaRatioCost(AreaRatioResidual{s, rest_area, &w_area_, eps2_}, nb), nullptr, blocks));
     double n0[3];
     region_normal(s, cblocks.data(), eps2_, n0);
-    term_blocks_["normal"].push_back(P.AddResidualBlock(
-        new NormalCost(NormalResidual{s, {n0[0], n0[1], n0[2]}, &w_normal_, eps2_}, nb), nullptr,
-        blocks));
+    NormalResidual normal{s, {n0[0], n0[1], n0[2]}, &w_normal_, eps2_};
+    normal.turn_rest = rest_normal_[size_t(r)].data();
+    normal.turn_weight = &w_turn_[size_t(r)];
+    term_blocks_["normal"].push_back(
+        P.AddResidualBlock(new NormalCost(std::move(normal), nb), nullptr, blocks));
   }
   for (const auto& e : abs_.edges) {
     if (abs_.anchor_fixed[size_t(e.a)] && abs_.anchor_fixed[size_t(e.b)]) continue;
@@ -349,6 +357,12 @@ void CoarseSolver::apply_weights(bool rest) {
   w_edge_ = weights_.edge;
   w_vertex_ = weights_.vertex;
   w_normal_ = weights_.normal;
+  std::fill(w_turn_.begin(), w_turn_.end(), 0.0);
+  for (size_t p = 0; p < adj.size(); ++p) {
+    if (!region_active_[size_t(adj[p].i)] || !region_active_[size_t(adj[p].j)]) continue;
+    w_turn_[size_t(adj[p].i)] += kTurnStabilizer * w_dihedral_[p];
+    w_turn_[size_t(adj[p].j)] += kTurnStabilizer * w_dihedral_[p];
+  }
   w_lanteri_ = rest || !weights_.lanteri ? 0.0 : weights_.vertex * weights_.lanteri_weight;
 }
 
@@ -494,20 +508,21 @@ std::map<std::string, double> CoarseSolver::evaluate_terms() {
   std::map<std::string, double> terms;
   for (const auto& [name, blocks] : term_blocks_) {
     double total = 0, stabilizer = 0;
+    // The fourth residual of these is a stabilizer (the pair's, the region's turn).
+    const bool stabilized = name == "dihedral" || name == "normal";
     for (auto id : blocks) {
       double cost = 0;
       double r[4];
-      problem_->EvaluateResidualBlock(id, false, &cost, name == "dihedral" ? r : nullptr, nullptr);
-      if (name == "dihedral") {
+      problem_->EvaluateResidualBlock(id, false, &cost, stabilized ? r : nullptr, nullptr);
+      if (stabilized) {
         stabilizer += 0.5 * r[3] * r[3];
         cost -= 0.5 * r[3] * r[3];
       }
       total += cost;
     }
-    if (name == "dihedral") {  // report lambda_d sum w n_i . n_j, the paper's form
+    if (name == "dihedral")  // report lambda_d sum w n_i . n_j, the paper's form
       for (double w : w_dihedral_) total -= w;
-      terms["stabilizer"] = stabilizer;
-    }
+    if (stabilized) terms["stabilizer"] += stabilizer;
     terms[name] = total;
   }
   return terms;

@@ -38,12 +38,23 @@ struct CoarseWeights {
 // the weight, while the paper's Figure 7 reads lambda_d = 1 as a pleasing amount and 2.3 as
 // "pushed too far": the curve makes 1 open adjacent planes by ~2 degrees on a head and 2.3 by
 // ~5-6 (measured by bench/bench_look.py), and stays finite up to the slider's end (3).
-constexpr double kDihedralGain = 3.15;
+constexpr double kDihedralGain = 3.4;
 constexpr double kDihedralLimit = 4.5;
-// beta of the dihedral term's stabilizer (coarse_energy.h): a pair's cosine drops by at most
-// 1 / (2 beta).
-constexpr double kDihedralStabilizer = 1.0;
 double dihedral_gain(double exaggeration);
+
+// The dihedral term's pair stabilizer (coarse_energy.h): a pair's cosine drops by at most
+// min(kPairDrop, kPairDropPerRest (1 - c0) + kPairDropFloor), c0 its rest cosine. A nearly
+// coplanar pair has next to no crease to exaggerate, and a uniform bound let it open the most:
+// the built-in bust's philtrum and upper lip, 6 degrees apart, opened to 48 at the `sculpted`
+// look and boxed the lip (22 now); pairs about 35 degrees apart or more keep the uniform bound.
+// A tighter bound (2 (1 - c0) + 0.03) let a jump to lambda_d 2.5 and the plain path to it end
+// in minima 0.6 % of the bust apart (0.08 % now).
+constexpr double kPairDrop = 0.6;
+constexpr double kPairDropPerRest = 3.0;
+constexpr double kPairDropFloor = 0.05;
+// The turn stabilizer (coarse_energy.h, NormalResidual): its weight per region, in units of the
+// sum of the region's pair weights.
+constexpr double kTurnStabilizer = 4.0;
 
 // Per region, 1 for a region the solve can stylize safely, fading to 0 for a sliver or a speck
 // (compactness 4 pi A / P^2 under 0.2, area under a fifth of the mean): their plane is barely
@@ -157,6 +168,8 @@ class CoarseSolver {
   std::vector<std::vector<double>> region_anchor_length_;
   std::vector<AnchorFit> fits_;      // per region, from the rest anchors
   std::vector<double> rest_cosine_;  // n_i . n_j at rest, per adjacency (the stabilizer's c0)
+  std::vector<double> stabilizer_;   // the pair stabilizer's beta, per adjacency
+  std::vector<double> w_turn_;       // the turn stabilizer's weight, per region
   int fits_version_ = 0;             // bumped when fits_ or region_mu_ change
 
   // Weight table read by the residuals (stable addresses).

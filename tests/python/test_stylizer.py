@@ -178,7 +178,7 @@ def test_transfer_only_changes_do_not_resolve(builtin_head):
 def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
     """update(interactive=True), a slider being dragged: each solve stops after a few steps (the
     update's main solve and at most two re-solves after unfolding), the warm starts carry it on
-    from update to update, and the next plain update finishes it where a plain drag ends."""
+    from update to update, and the next plain update finishes it where a solve from rest ends."""
     V, F, lm = head_scan
     labels = lanteri.segment_vsa(V, F, regions=24)
     diagonal = float(np.linalg.norm(np.ptp(V, axis=0)))
@@ -210,10 +210,17 @@ def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
         else:
             P = last_frame
         ends[interactive] = P
-    # The last drag frame is already close (0.07 % of the diagonal at 30k), the finished one
-    # as close as two warm paths to one minimum get (0.05 %).
-    assert np.abs(ends["drag"] - ends[False]).max() < 5e-3 * diagonal
-    assert np.abs(ends[True] - ends[False]).max() < 2e-3 * diagonal
+    # The same settings solved from rest, in one update.
+    s = lanteri.Stylizer(V, F, labels, lm)
+    s.set_params(exaggeration=1.0, planarize=0.5)
+    direct = np.array(s.update(), dtype=np.float64)
+    # The last drag frame is already close to it (0.19 % of the diagonal), and the finished drag
+    # ends where it does (0.06 %). The plain path ends 0.43 % away: its last step unfolds twice
+    # (a second fold appears after the first re-solve), theirs once, and each re-solve of the
+    # unfolding starts from the last one.
+    assert np.abs(ends["drag"] - direct).max() < 5e-3 * diagonal
+    assert np.abs(ends[True] - direct).max() < 2e-3 * diagonal
+    assert np.abs(ends[False] - direct).max() < 6e-3 * diagonal
 
 
 def test_lanteri_constraints_see_planarization(head_scan):

@@ -20,12 +20,13 @@ using namespace test;  // NOLINT: the fixtures are this file's vocabulary
 class CoarseEnergy : public ::testing::TestWithParam<unsigned> {};
 
 const double kRestCosine = 0.4;
+const double kBeta = 2.0;
 
 TEST_P(CoarseEnergy, DihedralExaggerationGradient) {
   const Blocks b(random_configuration(GetParam()));
-  auto cost = dynamic_cost(
-      new DihedralExaggerationResidual{region_i(), region_j(), &kWeight, kEps2, &kRestCosine, 2.0},
-      kAnchors, 4);
+  auto cost = dynamic_cost(new DihedralExaggerationResidual{region_i(), region_j(), &kWeight, kEps2,
+                                                            &kRestCosine, &kBeta},
+                           kAnchors, 4);
   expect_gradients_match(*cost, b);
 }
 
@@ -43,9 +44,13 @@ TEST_P(CoarseEnergy, AreaRatioGradient) {
 
 TEST_P(CoarseEnergy, NormalGradient) {
   const Blocks b(random_configuration(GetParam()));
-  auto cost =
-      dynamic_cost(new NormalResidual{region_j(), {0.0, 0.6, 0.8}, &kWeight, kEps2}, kAnchors, 3);
-  expect_gradients_match(*cost, b);
+  static const double kTurnRest[3] = {0.6, 0.0, 0.8}, kTurnWeight = 3.0;
+  for (const double* turn : {static_cast<const double*>(nullptr), kTurnRest}) {
+    auto cost = dynamic_cost(
+        new NormalResidual{region_j(), {0.0, 0.6, 0.8}, &kWeight, kEps2, turn, &kTurnWeight},
+        kAnchors, 4);
+    expect_gradients_match(*cost, b);
+  }
 }
 
 TEST_P(CoarseEnergy, EdgeLengthGradient) {
@@ -113,7 +118,7 @@ TEST(CoarseEnergyValues, DihedralStabilizerIsQuadraticInTheCosineChange) {
   const double beta = 3.0;
   for (double fold : {0.3, 1.2, 2.5}) {
     const double c0 = std::cos(1.0);
-    DihedralExaggerationResidual f{region_i(), region_j(), &kWeight, kEps2, &c0, beta};
+    DihedralExaggerationResidual f{region_i(), region_j(), &kWeight, kEps2, &c0, &beta};
     auto cost = dynamic_cost(new DihedralExaggerationResidual(f), kAnchors, 4);
     const auto r = residuals_of(*cost, Blocks(folded(fold)));
     EXPECT_NEAR(0.5 * r[3] * r[3], kWeight * beta * std::pow(std::cos(fold) - c0, 2), 1e-9)
@@ -173,12 +178,22 @@ TEST(CoarseEnergyValues, AreaEdgeVertexAndNormalAtAndAwayFromRest) {
   EXPECT_NEAR(rv[2], std::sqrt(kWeight) / 0.5, 1e-12);
 
   auto normal =
-      dynamic_cost(new NormalResidual{region_i(), {0, 0, 1}, &kWeight, kEps2}, kAnchors, 3);
+      dynamic_cost(new NormalResidual{region_i(), {0, 0, 1}, &kWeight, kEps2}, kAnchors, 4);
   EXPECT_LE(squared_norm(residuals_of(*normal, rest)), 1e-18);
   auto tilted =
-      dynamic_cost(new NormalResidual{region_j(), {0, 0, 1}, &kWeight, kEps2}, kAnchors, 3);
+      dynamic_cost(new NormalResidual{region_j(), {0, 0, 1}, &kWeight, kEps2}, kAnchors, 4);
   // n_j is z rotated by 0.7: |n - z|^2 = 2 - 2 cos 0.7.
   EXPECT_NEAR(squared_norm(residuals_of(*tilted, rest)), kWeight * (2 - 2 * std::cos(0.7)), 1e-9);
+
+  // The turn stabilizer, t / 2 (1 - n . m)^2: nothing at its rest normal, quartic in the angle.
+  const double z[3] = {0, 0, 1}, t = 5.0;
+  auto held =
+      dynamic_cost(new NormalResidual{region_i(), {0, 0, 1}, &kWeight, kEps2, z, &t}, kAnchors, 4);
+  EXPECT_LE(squared_norm(residuals_of(*held, rest)), 1e-18);
+  auto turned =
+      dynamic_cost(new NormalResidual{region_j(), {0, 0, 1}, &kWeight, kEps2, z, &t}, kAnchors, 4);
+  const auto r = residuals_of(*turned, rest);
+  EXPECT_NEAR(0.5 * r[3] * r[3], 0.5 * t * std::pow(1 - std::cos(0.7), 2), 1e-9);
 }
 
 TEST(CoarseEnergyValues, LanteriResidualsVanishAtRestAndSeeTranslation) {

@@ -78,8 +78,8 @@ class CoarseJacobians : public ::testing::TestWithParam<unsigned> {};
 
 TEST_P(CoarseJacobians, Dihedral) {
   const Blocks b(random_configuration(GetParam()));
-  static const double kRestCosine = 0.3;
-  DihedralExaggerationResidual f{region_i(), region_j(), &kWeight, kEps2, &kRestCosine, 4.0};
+  static const double kRestCosine = 0.3, kBeta = 4.0;
+  DihedralExaggerationResidual f{region_i(), region_j(), &kWeight, kEps2, &kRestCosine, &kBeta};
   DihedralExaggerationCost analytic(f, kAnchors);
   expect_same(analytic, *dynamic_cost(new DihedralExaggerationResidual(f), kAnchors, 4), b);
 }
@@ -105,9 +105,13 @@ TEST_P(CoarseJacobians, AreaRatio) {
 TEST_P(CoarseJacobians, Normal) {
   const Blocks b(random_configuration(GetParam()));
   for (const RegionShape& s : {region_i(), region_j(), without_triangles(region_i())}) {
-    NormalResidual f{s, {0.0, 0.6, 0.8}, &kWeight, kEps2};
-    NormalCost analytic(f, kAnchors);
-    expect_same(analytic, *dynamic_cost(new NormalResidual(f), kAnchors, 3), b);
+    // With and without the turn stabilizer (fourth residual).
+    static const double kTurnRest[3] = {0.6, 0.0, 0.8}, kTurnWeight = 3.0;
+    for (const double* turn : {static_cast<const double*>(nullptr), kTurnRest}) {
+      NormalResidual f{s, {0.0, 0.6, 0.8}, &kWeight, kEps2, turn, &kTurnWeight};
+      NormalCost analytic(f, kAnchors);
+      expect_same(analytic, *dynamic_cost(new NormalResidual(f), kAnchors, 4), b);
+    }
   }
 }
 
