@@ -75,7 +75,7 @@ struct DihedralExaggerationResidual {
   RegionShape region_i, region_j;
   const double* weight;  // lambda_d * w_ij * s_ij
   double eps2;
-  const double* rest_cosine = nullptr;  // c0 (null: no stabilizer)
+  const double* rest_cosine = nullptr;  // c0 (null: 0)
   const double* stabilizer = nullptr;   // beta (null: no stabilizer)
   template <typename T>
   bool operator()(T const* const* x, T* r) const {

@@ -57,7 +57,7 @@ constexpr double kPairDropFloor = 0.05;
 constexpr double kTurnStabilizer = 4.0;
 
 // Per region, 1 for a region the solve can stylize safely, fading to 0 for a sliver or a speck
-// (compactness 4 pi A / P^2 under 0.2, area under a fifth of the mean): their plane is barely
+// (compactness 4 pi A / P^2 under 0.6, area under a fifth of the mean): their plane is barely
 // fixed by their anchors, so their pair weights and their anchor correction scale by it.
 std::vector<double> sliver_guard(const Abstraction& abstraction);
 

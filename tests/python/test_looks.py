@@ -246,3 +246,27 @@ def test_readme_table_is_the_control_table():
     assert looks.controls_markdown() in readme, (
         "README's Parameters table differs from lanteri.CONTROLS; paste "
         "lanteri.looks.controls_markdown() into it")
+
+
+def test_sculpted_does_not_box_the_built_in_busts_lip():
+    """The main job's look: on the built-in bust's face-template planes, `sculpted` opens the
+    nearly coplanar philtrum and upper lip (6 degrees apart) without boxing the lip. With one
+    stabilizer bound for every pair they opened to 48 degrees and the upper-lip plane turned 24;
+    now 22 and under 17, while the eye-socket planes still turn 15 degrees or more."""
+    V, F, _ = lanteri.builtin_head(6)
+    fit = lanteri.fit_template(V, F)
+    names = list(fit.region_names)
+    s = lanteri.Stylizer(V, F, fit.labels, {lm.name: list(lm.position) for lm in fit.landmarks})
+    s.apply_look(lanteri.preset("sculpted"))
+    s.update()
+    n0, n1 = np.asarray(s.region_normals_rest), np.asarray(s.region_normals_current)
+
+    def degrees(u, v):
+        return math.degrees(math.acos(float(np.clip(u @ v, -1.0, 1.0))))
+
+    philtrum, lip = names.index("philtrum"), names.index("upper_lip")
+    assert degrees(n0[philtrum], n0[lip]) < 10  # the case: nearly coplanar at rest
+    assert degrees(n1[philtrum], n1[lip]) < 30
+    assert degrees(n0[lip], n1[lip]) < 20
+    sockets = [names.index(f"{p}_eye_socket_{side}") for p in ("upper", "lower") for side in "lr"]
+    assert min(degrees(n0[r], n1[r]) for r in sockets) > 15

@@ -185,7 +185,7 @@ TEST(CoarseEnergyValues, AreaEdgeVertexAndNormalAtAndAwayFromRest) {
   // n_j is z rotated by 0.7: |n - z|^2 = 2 - 2 cos 0.7.
   EXPECT_NEAR(squared_norm(residuals_of(*tilted, rest)), kWeight * (2 - 2 * std::cos(0.7)), 1e-9);
 
-  // The turn stabilizer, t / 2 (1 - n . m)^2: nothing at its rest normal, quartic in the angle.
+  // The turn stabilizer, t / 2 (1 - n . m)^2: nothing at its rest normal.
   const double z[3] = {0, 0, 1}, t = 5.0;
   auto held =
       dynamic_cost(new NormalResidual{region_i(), {0, 0, 1}, &kWeight, kEps2, z, &t}, kAnchors, 4);

@@ -1,6 +1,7 @@
 // stylization/coarse_solve.h: the Levenberg-Marquardt solve over the anchors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -148,6 +149,25 @@ TEST(CoarseSolve, SofterVertexTermLetsExaggerationShow) {
   EXPECT_GT(stiff, 0.0);
   EXPECT_GT(soft, 1.5 * stiff);
   EXPECT_GT(soft, 0.05) << "radians of mean dihedral angle";
+}
+
+// The turn stabilizer, pushed to the slider's end with a tenth of the stiffness: no region turns
+// as far as the runaway minimum did (40-56 degrees; 74 on this head without it).
+TEST(CoarseSolve, TurnStabilizerBoundsRegionTurns) {
+  const Abstraction& a = *head_setup().abstraction;
+  CoarseSolver s(a, {});
+  CoarseWeights w;
+  w.vertex = 6.0;
+  w.exaggeration = 2.9;
+  s.set_weights(w);
+  const SolveReport r = s.solve();
+  EXPECT_GT(r.terms.at("stabilizer"), 0.0);
+  const auto& rest = s.rest_normals();
+  const auto now = s.current_normals();
+  double worst_turn = 0;
+  for (size_t k = 0; k < rest.size(); ++k)
+    worst_turn = std::max(worst_turn, std::acos(std::clamp(rest[k].dot(now[k]), -1.0, 1.0)));
+  EXPECT_LT(worst_turn * 180.0 / M_PI, 40.0);
 }
 
 TEST(CoarseSolve, BadBorderAndRegionIndicesThrow) {
