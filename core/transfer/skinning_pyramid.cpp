@@ -5,6 +5,7 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/Sparse>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <queue>
@@ -78,6 +79,19 @@ Band border_band(const MatrixX3d& V, double unit, const SurfaceTopology& topo,
   return band;
 }
 
+// Per face, its three half cotangents clamped at 0 (half_cotangents: corner k's weight of the edge
+// F(f, k) - F(f, k + 1)), computed once for every domain's band.
+using FaceCotangents = std::vector<std::array<float, 3>>;
+FaceCotangents face_cotangents(const MatrixX3d& V, const MatrixX3i& F) {
+  FaceCotangents cot(size_t(F.rows()));
+#pragma omp parallel for schedule(static)
+  for (int f = 0; f < int(F.rows()); ++f) {
+    const auto w = half_cotangents(V, F, f);  // free of units
+    for (int k = 0; k < 3; ++k) cot[size_t(f)][size_t(k)] = float(std::max(0.0, w[size_t(k)]));
+  }
+  return cot;
+}
+
 // Heat diffusion of one domain's weights inside its band, by implicit steps
 // (M + dt L) x' = M x with M the lumped (barycentric) mass and L the cotangent Laplacian, its
 // weights clamped at 0 so that weights stay within [0, 1] (a maximum principle). Metric, unlike
@@ -88,9 +102,9 @@ class BandDiffusion {
  public:
   template <typename Share>
   // Masses in units of unit^2 (the face areas given), so that times are too.
-  BandDiffusion(const MatrixX3d& V, const MatrixX3i& F, const Eigen::VectorXd& area, double unit,
-                const SurfaceTopology& topo, const Band& band, const std::vector<int>& local_of,
-                const Share& share)
+  BandDiffusion(const MatrixX3i& F, const FaceCotangents& cotangents, const Eigen::VectorXd& area,
+                double unit, const SurfaceTopology& topo, const Band& band,
+                const std::vector<int>& local_of, const Share& share)
       : n_(int(band.vertices.size())), x_(n_), mass_(n_), held_(n_) {
     mass_.setZero();
     held_.setZero();
@@ -103,10 +117,9 @@ class BandDiffusion {
            ++a) {
         const int f = topo.vertex_faces[size_t(a)];
         mass_[i] += float(area[f] / (3.0 * unit * unit));
-        const auto w = half_cotangents(V, F, f);  // free of units
         for (int k = 0; k < 3; ++k) {
           const int p = F(f, k), q = F(f, (k + 1) % 3);
-          const float c = float(std::max(0.0, w[size_t(k)]));
+          const float c = cotangents[size_t(f)][size_t(k)];
           if ((p != v && q != v) || c == 0.0f) continue;
           const int u = p == v ? q : p;
           degree[i] += c;
@@ -195,6 +208,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
   // blend is sqrt(n_l) edges wide, so a blend of width w takes (w / h)^2 sweeps' worth. Levels
   // double n from 1 up to the cap; each level's width is sqrt(n_l / n_default) default widths.
   const FaceGeometry geom = face_geometry(V, F);
+  const FaceCotangents cotangents = face_cotangents(V, F);
   double edge_sum = 0;
   for (const auto& e : topo.edges) edge_sum += (V.row(e[0]) - V.row(e[1])).norm();
   const double mean_edge = topo.edges.empty() ? 1.0 : edge_sum / double(topo.edges.size());
@@ -254,7 +268,7 @@ SkinningPyramid::SkinningPyramid(const MatrixX3d& V, const MatrixX3i& F,
       for (int v : verts) entries[0][size_t(d)].push_back({v, share(v)});
       const Band band = border_band(V, unit, topo, verts, share, band_radius(levels_used - 1),
                                     local_of, distance);
-      BandDiffusion diffusion(V, F, geom.area, unit, topo, band, local_of, share);
+      BandDiffusion diffusion(F, cotangents, geom.area, unit, topo, band, local_of, share);
       for (int l = 1; l < levels_used && steps.poll(); ++l) {
         const int m =
             int(std::upper_bound(band.distance.begin(), band.distance.end(), band_radius(l)) -
