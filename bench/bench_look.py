@@ -6,7 +6,11 @@
 
 For each test head (ICT-FaceKit samples from ../shared, re-triangulated, with noise; 30k and 375k
 vertices, cm and mm, chord tolerance 0.1 / 0.2 / 0.4) and each exaggeration lambda_d in 0, 1, 2.3,
-2.9, with the Lanteri constraints on and the scan's exact landmarks:
+2.9, with the Lanteri constraints on and the scan's exact landmarks. Each head is cut into 24
+VSA regions, except that the 375k head's main row carries the 30k head's regions over, so that it
+compares resolutions alone; "375k own VSA" is the same head segmented afresh, which VSA cuts
+differently (as it cuts the 30k head differently with another seed: at lambda_d 1 its seeds 0-3
+open 1.9-2.8 degrees).
 
 - planes open: mean |change| (degrees) of the angle between adjacent region planes refitted on
   the dense output (area-weighted normals, paper Eq. 1), against the same on the input;
@@ -135,8 +139,7 @@ def transfer_figures(s, V, F, labels, K, P):
     }
 
 
-def run_head(name, V, F, landmarks, chord_tolerance, regions=24):
-    labels = lanteri.segment_vsa(V, F, regions=regions, seed=0)
+def run_head(V, F, landmarks, labels, chord_tolerance):
     s = lanteri.Stylizer(V, F, labels, landmarks, chord_tolerance=chord_tolerance)
     labels = np.asarray(s.abstraction.labels)
     K = s.abstraction.region_count
@@ -152,13 +155,16 @@ def run_head(name, V, F, landmarks, chord_tolerance, regions=24):
 
 
 def heads(quick):
-    yield "30k cm tol0.2", 30000, 1.0, 0.2
-    yield "30k cm tol0.1", 30000, 1.0, 0.1
-    yield "30k cm tol0.4", 30000, 1.0, 0.4
-    yield "30k mm tol0.2", 30000, 10.0, 0.2
-    yield "30k m tol0.2", 30000, 0.01, 0.2
+    """(name, vertices, scale, chord tolerance, planes): planes "own" segments the head with VSA
+    (24 regions), "30k" carries the 30k head's segmentation over (meshgen.transfer_labels)."""
+    yield "30k cm tol0.2", 30000, 1.0, 0.2, "own"
+    yield "30k cm tol0.1", 30000, 1.0, 0.1, "own"
+    yield "30k cm tol0.4", 30000, 1.0, 0.4, "own"
+    yield "30k mm tol0.2", 30000, 10.0, 0.2, "own"
+    yield "30k m tol0.2", 30000, 0.01, 0.2, "own"
     if not quick:
-        yield "375k cm tol0.2", 375000, 1.0, 0.2
+        yield "375k cm tol0.2", 375000, 1.0, 0.2, "30k"
+        yield "375k own VSA", 375000, 1.0, 0.2, "own"
 
 
 def in_range(value, lo_hi):
@@ -180,9 +186,17 @@ def main() -> int:
     results = {}
     print(f"{'head':16} {'anchors':>7} {'lambda_d':>8} {'open deg':>9} {'max disp %':>10} "
           f"{'Lanteri %':>9} {'flips':>5} {'facing':>6}")
-    for name, n, scale, tol in heads(args.quick):
+    planes_30k = None
+    for name, n, scale, tol, planes in heads(args.quick):
         V, F, landmarks = meshgen.head_scan(n, seed=args.seed, scale=scale)
-        rows = run_head(name, V, F, landmarks, tol)
+        if planes == "own":
+            labels = lanteri.segment_vsa(V, F, regions=24, seed=0)
+        else:
+            if planes_30k is None:
+                V30, F30, _ = meshgen.head_scan(30000, seed=args.seed, scale=scale)
+                planes_30k = V30, F30, lanteri.segment_vsa(V30, F30, regions=24, seed=0)
+            labels = meshgen.transfer_labels(*planes_30k, V, F)
+        rows = run_head(V, F, landmarks, labels, tol)
         results[name] = {str(k): v for k, v in rows.items()}
         for lam in EXAGGERATIONS:
             r = rows[lam]
@@ -202,9 +216,13 @@ def main() -> int:
     if base:
         for lam in ("1.0", "2.3"):
             spread = [results[h][lam]["planes_open_deg"] / base[lam]["planes_open_deg"]
-                      for h in results]
-            print(f"spread of 'planes open' at lambda_d {lam} against 30k cm tol0.2: "
-                  f"{min(spread):.2f} .. {max(spread):.2f} (target 0.75 .. 1.25)")
+                      for h in results if h != "375k own VSA"]
+            print(f"spread of 'planes open' at lambda_d {lam} against 30k cm tol0.2 (one "
+                  f"segmentation): {min(spread):.2f} .. {max(spread):.2f} (target 0.75 .. 1.25)")
+        if "375k own VSA" in results:
+            print("375k own VSA against 30k cm tol0.2 (another segmentation): " + ", ".join(
+                f"{results['375k own VSA'][lam]['planes_open_deg'] / base[lam]['planes_open_deg']:.2f}"
+                f" at lambda_d {lam}" for lam in ("1.0", "2.3")))
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
     return 0

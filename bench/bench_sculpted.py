@@ -50,7 +50,7 @@ def run(seed, preset, vsa, overrides):
     eye = {k: 100 * v for k, v in change["eye_socket"].items()}
     lanteri_worst = 100 * max(change["lanteri"].values())
     constrained = 100 * max(s.measure_changes(P)) if len(s.measures) else float("nan")
-    return eye, lanteri_worst, change, constrained
+    return eye, lanteri_worst, change, constrained, s.exaggeration_scale
 
 
 def main() -> int:
@@ -70,14 +70,14 @@ def main() -> int:
     print(f"preset {args.preset} {overrides or ''} on {'VSA 24' if args.vsa else 'the face template'}")
     means = []
     for seed in args.seeds:
-        eye, worst, change, constrained = run(seed, args.preset, args.vsa, overrides)
+        eye, worst, change, constrained, scale = run(seed, args.preset, args.vsa, overrides)
         mean = float(np.mean(list(eye.values())))
         means.append(mean)
         print(f"seed {seed:3d}: A {eye['A']:+6.1f} %  B {eye['B']:+6.1f} %  C {eye['C']:+6.1f} %  "
               f"D {eye['D']:+6.1f} %  (mean {mean:+5.1f} %)  Lanteri worst {worst:.2f} % "
               f"(at the found landmarks {constrained:.2f} %)  "
               f"max displacement {100 * change['displacement']['max']:.2f} %  "
-              f"well-shaped flips {change['flipped']['well_shaped']}")
+              f"well-shaped flips {change['flipped']['well_shaped']}  slider scale {scale:.2f}")
     print(f"mean over the heads: {np.mean(means):+.1f} % (Table 1: +17 ... +63 %)")
     return 0
 

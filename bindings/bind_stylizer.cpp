@@ -149,6 +149,12 @@ void bind_stylizer(py::module_& m) {
                              [](py::handle s) { return checked(s).solver().rest_anchors(); })
       .def_property_readonly("anchors_current",
                              [](py::handle s) { return checked(s).solver().current_anchors(); })
+      .def_property_readonly(
+          "exaggeration_scale",
+          [](py::handle s) { return checked(s).solver().exaggeration_scale(); },
+          "the slider's calibration across anchor counts: the factor on the dihedral weights "
+          "that makes lambda_d = 1 open the planes as much as at the default chord tolerance "
+          "(1 at the default)")
       .def_property_readonly("region_normals_rest",
                              [](py::handle s) { return rows(checked(s).solver().rest_normals()); })
       .def_property_readonly(

@@ -223,6 +223,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
     constraints.push_back(std::move(c));
   }
   solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints));
+  calibrate_exaggeration(V, labels, abstraction_options);
   transforms_.assign(size_t(K) + 1, Affine{});
   residuals_.resize(size_t(K));
   unfold_scale_.assign(size_t(K), 1.0);
@@ -252,6 +253,18 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   // Give the set-up's scratch memory back to the system, so what stays is what updates use.
   malloc_trim(0);
   solving.report(1);
+}
+
+void Stylizer::calibrate_exaggeration(const Eigen::Ref<const MatrixX3d>& V,
+                                      const std::vector<int>& labels,
+                                      const AbstractionOptions& options) {
+  const AbstractionOptions reference_options;
+  if (options.chord_tolerance == reference_options.chord_tolerance) return;
+  const Abstraction reference = build_abstraction(V, F_, *topo_, labels, reference_options);
+  const double want = CoarseSolver(reference, {}).unit_opening();
+  const double got = solver_->unit_opening();
+  if (want > kNothingOpens && got > kNothingOpens)
+    solver_->set_exaggeration_scale(std::clamp(want / got, 1.0 / 3.0, 3.0));
 }
 
 void Stylizer::set_params(const StyleParams& p) {

@@ -84,6 +84,17 @@ class Stylizer {
   std::map<std::string, double> setup_seconds;
 
  private:
+  // The slider's calibration across anchor counts: the coarse planes' response to lambda_d grows
+  // with the anchors a border gets (at lambda_d 1, 3.0 degrees at chord tolerance 0.1 against 2.2
+  // at 0.2 on a 30k head, bench/bench_look.py). At another chord tolerance than the default, the
+  // dihedral weights are scaled by the ratio of the mean openings lambda_d = 1 gives (default
+  // weights, no Lanteri constraints) on the default abstraction of the same regions and on this
+  // one, so that the slider means what it means at the default. The segmentation itself is not
+  // calibrated out: a face template's small planes open more than VSA's large ones, as they must
+  // to show.
+  void calibrate_exaggeration(const Eigen::Ref<const MatrixX3d>& V, const std::vector<int>& labels,
+                              const AbstractionOptions& options);
+  static constexpr double kNothingOpens = 1e-6;  // degrees: no calibration below it
   void refresh_transforms();
   int adjacency_pair(int i, int j) const;     // index into graph.adjacency, or -1
   bool fits(const BorderLook& b) const;       // the border exists for each value it sets

@@ -347,8 +347,9 @@ void CoarseSolver::build() {
 void CoarseSolver::apply_weights(bool rest) {
   const auto& adj = abs_.graph.adjacency;
   for (size_t p = 0; p < adj.size(); ++p)
-    w_dihedral_[p] =
-        rest ? 0.0 : dihedral_gain(weights_.exaggeration) * border_length_w_[p] * border_scale_[p];
+    w_dihedral_[p] = rest ? 0.0
+                          : exaggeration_scale_ * dihedral_gain(weights_.exaggeration) *
+                                border_length_w_[p] * border_scale_[p];
   for (size_t r = 0; r < w_planarity_.size(); ++r)
     // The paper's planarity term is a squared distance, so its weight would depend on the units;
     // dividing by the mean coarse edge length squared (as E_vertex does) makes it scale-free.
@@ -502,6 +503,50 @@ SolveReport CoarseSolver::solve(bool converge, int max_iterations) {
   report.total = 0;
   for (const auto& [name, value] : report.terms) report.total += value;
   return report;
+}
+
+double CoarseSolver::mean_opening() const {
+  const std::vector<Vec3> now = current_normals();
+  const auto& adj = abs_.graph.adjacency;
+  auto degrees = [](const Vec3& a, const Vec3& b) {
+    return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / M_PI;
+  };
+  double sum = 0;
+  int count = 0;
+  for (const auto& pair : adj) {
+    const auto i = size_t(pair.i), j = size_t(pair.j);
+    if (!region_active_[i] || !region_active_[j]) continue;
+    sum += std::abs(degrees(now[i], now[j]) - degrees(rest_normal_[i], rest_normal_[j]));
+    ++count;
+  }
+  return count ? sum / count : 0.0;
+}
+
+double CoarseSolver::unit_opening() {
+  const CoarseWeights kept = weights_;
+  const std::vector<double> kept_scale = border_scale_;
+  const double kept_factor = exaggeration_scale_;
+  CoarseWeights unit;  // the defaults, at lambda_d = 1
+  unit.exaggeration = 1.0;
+  unit.lanteri = false;
+  set_weights(unit);
+  std::fill(border_scale_.begin(), border_scale_.end(), 1.0);
+  exaggeration_scale_ = 1.0;
+  first_solve_ = true;
+  solve(true);
+  const double opened = mean_opening();
+  x_ = rest_x_;
+  first_solve_ = true;
+  warm_radius_ = 0;
+  border_scale_ = kept_scale;
+  exaggeration_scale_ = kept_factor;
+  set_weights(kept);
+  apply_weights(false);
+  return opened;
+}
+
+void CoarseSolver::set_exaggeration_scale(double scale) {
+  exaggeration_scale_ = std::max(0.0, scale);
 }
 
 std::map<std::string, double> CoarseSolver::evaluate_terms() {

@@ -105,6 +105,16 @@ class CoarseSolver {
   static constexpr int kSolveIterations = 200;
   // Value of each term at the current anchors.
   std::map<std::string, double> evaluate_terms();
+  // The mean opening (degrees) lambda_d = 1 gives at the default weights without the Lanteri
+  // constraints, solved from rest (a function of the abstraction alone); the solver then returns
+  // to the rest state and the weights it had.
+  double unit_opening();
+  // A factor on every dihedral weight (and so on the stabilizers'): the slider's calibration
+  // (Stylizer: calibrate_exaggeration).
+  void set_exaggeration_scale(double scale);
+  double exaggeration_scale() const { return exaggeration_scale_; }
+  // Mean |change| (degrees) of the angle between adjacent active regions' planes, now vs rest.
+  double mean_opening() const;
   // The solution (anchor positions, flattened), to warm-start a later solve from it.
   const std::vector<double>& state() const { return x_; }
   void set_state(const std::vector<double>& x);
@@ -149,6 +159,7 @@ class CoarseSolver {
   const Abstraction& abs_;
   std::vector<LanteriConstraint> constraints_;
   CoarseWeights weights_;
+  double exaggeration_scale_ = 1.0;       // calibrate_exaggeration()
   std::vector<double> border_scale_;      // s_ij per adjacency
   std::vector<double> border_length_w_;   // w_ij per adjacency
   std::vector<double> region_planarity_;  // factor per region

@@ -162,6 +162,10 @@ TEST(Stylizer, OutputIsFiniteAndMovesWithExaggeration) {
     SCOPED_TRACE(c.mesh.name);
     Stylizer s(c.mesh.V, c.mesh.F, c.labels, c.landmarks);
     const double diag = bounding_box_diagonal(c.mesh.V);
+    // What the exaggeration adds to the planarization alone: the max displacement from the
+    // input need not grow (a plane's rotation can take back part of its planarization).
+    s.set_params(params(0.0, 0.3, 2.0));
+    const MatrixX3d planarized = s.update().cast<double>();
     double previous = 0;
     for (double lambda : {0.5, 1.6, 2.3}) {
       s.set_params(params(lambda, 0.3, 2.0));
@@ -174,8 +178,9 @@ TEST(Stylizer, OutputIsFiniteAndMovesWithExaggeration) {
       EXPECT_LT(dev, 0.2 * diag) << "exaggeration " << lambda;
       RecordProperty("max_displacement_over_diag_" + std::to_string(lambda).substr(0, 3),
                      std::to_string(dev / diag));
-      EXPECT_GT(dev, previous * 0.999);
-      previous = dev;
+      const double added = max_deviation(out, planarized);
+      EXPECT_GT(added, previous * 1.2) << "exaggeration " << lambda;
+      previous = added;
     }
     if (!c.landmarks.empty()) {
       EXPECT_FALSE(s.measures().empty());
@@ -184,6 +189,32 @@ TEST(Stylizer, OutputIsFiniteAndMovesWithExaggeration) {
       for (double x : changes) EXPECT_TRUE(std::isfinite(x));
     }
   }
+}
+
+TEST(Stylizer, ExaggerationIsCalibratedAcrossChordTolerances) {
+  // The builtin head's 24 VSA regions anchored at chord tolerance 0.05 (about 4x the anchors of
+  // the default 0.2): uncalibrated, lambda_d = 1 opens its coarse planes ~30 % more; the Stylizer
+  // scales the dihedral weights so that it opens them as much as at the default.
+  const Case c = corpus()[0];
+  AbstractionOptions fine;
+  fine.chord_tolerance = 0.05;
+  Stylizer reference(c.mesh.V, c.mesh.F, c.labels);
+  Stylizer calibrated(c.mesh.V, c.mesh.F, c.labels, {}, fine);
+  EXPECT_EQ(reference.solver().exaggeration_scale(), 1.0);
+  ASSERT_GT(calibrated.abstraction().anchor_vertex.size(),
+            3 * reference.abstraction().anchor_vertex.size());
+  const Abstraction fine_abstraction = calibrated.abstraction();
+  const double uncalibrated = CoarseSolver(fine_abstraction, {}).unit_opening();
+  double opened[2];
+  Stylizer* stylizers[2] = {&reference, &calibrated};
+  for (int k = 0; k < 2; ++k) {
+    stylizers[k]->set_params(params(1.0, 0.0));
+    stylizers[k]->update();
+    opened[k] = stylizers[k]->solver().mean_opening();
+  }
+  EXPECT_GT(uncalibrated, 1.2 * opened[0]);
+  EXPECT_LT(calibrated.solver().exaggeration_scale(), 0.85);
+  EXPECT_NEAR(opened[1], opened[0], 0.15 * opened[0]) << "uncalibrated: " << uncalibrated;
 }
 
 TEST(Stylizer, ScaleInvariant) {

@@ -469,6 +469,74 @@ def _connected_components(n_nodes: int, edges: np.ndarray) -> np.ndarray:
             label = jumped
 
 
+def nearest_rows(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """#Q index of the row of P nearest each row of Q: a uniform grid of cells twice as wide as
+    the median spacing of P (measured on a sample), searched in the 27 cells around each query
+    (nearer rows further out are missed, which for label transfer between samplings of one
+    surface does not matter)."""
+    P, Q = np.asarray(P, dtype=np.float64), np.asarray(Q, dtype=np.float64)
+    lo = P.min(axis=0)
+    extent = np.maximum(P.max(axis=0) - lo, 1e-300)
+    sample = P[np.random.default_rng(0).choice(len(P), min(len(P), 200), replace=False)]
+    gaps = np.sum((sample[:, None, :] - P[None, :, :]) ** 2, axis=2)
+    gaps[gaps == 0] = np.inf
+    h = max(2.0 * float(np.sqrt(np.median(gaps.min(axis=1)))), 1e-9 * float(extent.max()))
+    dims = np.floor(extent / h).astype(np.int64) + 3
+
+    def key(cells):
+        return (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+
+    p_cells = np.floor((P - lo) / h).astype(np.int64) + 1
+    order = np.argsort(key(p_cells), kind="stable")
+    sorted_keys = key(p_cells)[order]
+    q_cells = np.clip(np.floor((Q - lo) / h).astype(np.int64) + 1, 1, dims - 2)
+    best = np.full(len(Q), -1, dtype=np.int64)
+    best_d = np.full(len(Q), np.inf)
+    for offset in np.ndindex(3, 3, 3):
+        k = key(q_cells + np.array(offset) - 1)
+        start, stop = np.searchsorted(sorted_keys, k), np.searchsorted(sorted_keys, k, "right")
+        queries = np.nonzero(stop > start)[0]
+        i = 0
+        while len(queries):  # the i-th row of each query's cell, over the cells that have one
+            rows = order[start[queries] + i]
+            d = np.sum((P[rows] - Q[queries]) ** 2, axis=1)
+            closer = d < best_d[queries]
+            best[queries[closer]], best_d[queries[closer]] = rows[closer], d[closer]
+            i += 1
+            queries = queries[stop[queries] > start[queries] + i]
+    return best
+
+
+def transfer_labels(V_from, F_from, labels, V_to, F_to) -> np.ndarray:
+    """Per-face labels of (V_to, F_to) from those of another sampling of the same surface: each
+    face takes the label of the nearest face centroid, then each label keeps its largest
+    edge-connected patch and the faces of its other patches take their neighbours' labels."""
+    V_from, F_from = _as_mesh(V_from, F_from)
+    V_to, F_to = _as_mesh(V_to, F_to)
+    labels = np.asarray(labels, dtype=np.int64)
+    out = labels[nearest_rows(V_from[F_from].mean(axis=1), V_to[F_to].mean(axis=1))]
+    keys = _edge_keys(F_to, len(V_to)).ravel()
+    face = np.repeat(np.arange(len(F_to)), 3)
+    order = np.argsort(keys, kind="stable")
+    shared = keys[order][1:] == keys[order][:-1]
+    a, b = face[order][:-1][shared], face[order][1:][shared]
+    same = out[a] == out[b]
+    patch = _connected_components(len(F_to), np.stack([a[same], b[same]], 1))
+    size = np.bincount(patch, minlength=len(F_to))
+    largest = {}
+    for root in np.unique(patch):
+        label = out[root]
+        if label not in largest or size[root] > size[largest[label]]:
+            largest[label] = root
+    keep = np.isin(patch, list(largest.values()))
+    out[~keep] = -(2**40)  # unset
+    while (out == -(2**40)).any():
+        for x, y in ((a, b), (b, a)):
+            fill = (out[x] == -(2**40)) & (out[y] != -(2**40))
+            out[x[fill]] = out[y[fill]]
+    return out
+
+
 def mesh_report(V: np.ndarray, F: np.ndarray) -> dict:
     """Topology of a triangle mesh V #V by 3, F #F by 3.
 

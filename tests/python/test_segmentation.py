@@ -114,3 +114,25 @@ def test_vsa_reports_progress_and_cancels(builtin_head):
         lanteri.segment_vsa(V, F, 24, progress=lambda f, stage: f < 0.5)
     with pytest.raises(ValueError, match="progress must be a function"):
         lanteri.segment_vsa(V, F, 24, progress="yes")
+
+
+def test_labels_carry_over_to_a_finer_sampling_of_the_surface():
+    """meshgen.transfer_labels, which bench/bench_look.py uses to compare resolutions on one
+    segmentation: the built-in bust's VSA regions at 9k vertices carried onto the 36k one keep
+    one connected patch each and agree with the face-centroid-nearest source label on nearly all
+    of the area."""
+    import meshgen
+
+    V0, F0, _ = lanteri.builtin_head(5)
+    V1, F1, _ = lanteri.builtin_head(6)
+    L0 = np.asarray(lanteri.segment_vsa(V0, F0, regions=16))
+    L1 = meshgen.transfer_labels(V0, F0, L0, V1, F1)
+    assert sorted(np.unique(L1)) == sorted(np.unique(L0))
+    assert set(components_per_label(L1, face_adjacency(F1)).values()) == {1}
+    # Against a brute-force nearest centroid on a sample, weighted by area.
+    C0, C1 = V0[F0].mean(axis=1), V1[F1].mean(axis=1)
+    sample = np.random.default_rng(0).choice(len(F1), 400, replace=False)
+    brute = L0[[int(np.argmin(np.sum((C0 - C1[f]) ** 2, axis=1))) for f in sample]]
+    area = 0.5 * np.linalg.norm(np.cross(V1[F1[:, 1]] - V1[F1[:, 0]], V1[F1[:, 2]] - V1[F1[:, 0]]),
+                                axis=1)[sample]
+    assert np.sum(area * (brute == L1[sample])) / area.sum() > 0.97
