@@ -532,8 +532,12 @@ double CoarseSolver::unit_opening() {
   set_weights(unit);
   std::fill(border_scale_.begin(), border_scale_.end(), 1.0);
   exaggeration_scale_ = 1.0;
-  first_solve_ = true;
-  solve(true);
+  if (rest_dirty_) solve_rest();
+  // From rest at a slider update's tolerance: a calibration needs the opening to a few percent,
+  // and a solve converged to a solve from rest's (1e-9) took 0.5 s of a 375k head's set-up.
+  x_ = rest_x_;
+  cold_ = false;
+  run(false);
   const double opened = mean_opening();
   x_ = rest_x_;
   first_solve_ = true;
