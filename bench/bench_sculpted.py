@@ -40,7 +40,7 @@ def run(seed, preset, vsa, overrides):
         fit = lanteri.fit_template(V, F)
         labels = fit.labels
         found = {l.name: np.asarray(l.position) for l in fit.landmarks}
-    s = lanteri.Stylizer(V, F, labels, found)
+    s = lanteri.Stylizer(V, F, labels, found, region_names=None if vsa else fit.region_names)
     look = lanteri.preset(preset)
     look.update(overrides)
     s.apply_look(look)

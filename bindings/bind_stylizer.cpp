@@ -92,6 +92,13 @@ void bind_stylizer(py::module_& m) {
           py::arg("i"), py::arg("j"), py::arg("exaggeration") = py::none(),
           py::arg("smoothing") = py::none())
       .def(
+          "set_region_names",
+          [](py::handle self, const std::vector<std::string>& names) {
+            checked(self).set_region_names(names);
+          },
+          py::arg("names"))
+      .def_property_readonly("region_names", [](py::handle s) { return checked(s).region_names(); })
+      .def(
           "set_region",
           [](py::handle self, int r, std::optional<double> planarize) {
             Stylizer& s = checked(self);

@@ -33,6 +33,21 @@ std::vector<int> read_labels(const std::string& path, int faces) {
   return labels;
 }
 
+std::vector<std::string> read_region_names(const std::string& path) {
+  const json j = read_json(path);
+  if (!j.is_object() || !j.contains("region_names")) return {};
+  const json& names = j["region_names"];
+  if (!names.is_array())
+    throw InputError("'" + path + "': \"region_names\" must be a list of plane names");
+  std::vector<std::string> out;
+  for (const auto& n : names) {
+    if (!n.is_string())
+      throw InputError("'" + path + "': \"region_names\" must be a list of plane names");
+    out.push_back(n.get<std::string>());
+  }
+  return out;
+}
+
 std::map<std::string, Landmark> read_landmarks(const std::string& path, const MatrixX3d& V,
                                                const MatrixX3i& F) {
   const json j = read_json(path);

@@ -29,6 +29,9 @@ json read_json(const std::string& path);
 // Region labels: {"labels": [...]} (as `segment --labels-out` writes) or a bare list, one per
 // (triangulated) face.
 std::vector<int> read_labels(const std::string& path, int faces);
+// The "region_names" of a labels file `lanteri segment --method template` wrote (one per label),
+// or none.
+std::vector<std::string> read_region_names(const std::string& path);
 
 // Landmarks in mesh coordinates, {"nose_tip": [x, y, z], ...} or {"nose_tip": {"position":
 // [x, y, z], ...}, ...}, each snapped to the closest point of the surface V, F.

@@ -348,7 +348,12 @@ int run_segment(const Args& a) {
     j["coarse_triangles"] = tris;
     j["adjacency"] = adjacency;
     if (from_template) {
-      j["region_names"] = fit.region_names;
+      // Per region of the labels written (a plane split in patches names each of them).
+      std::vector<std::string> names(size_t(abs.graph.region_count));
+      for (size_t f = 0; f < abs.graph.labels.size(); ++f)
+        if (const int r = abs.graph.labels[f], l = fit.labels[f]; r >= 0 && l >= 0)
+          names[size_t(r)] = fit.region_names[size_t(l)];
+      j["region_names"] = names;
       j["landmarks"] = landmarks_json(fit.landmarks);
       j["fit"] = fit_json(fit.fit);
     }
@@ -435,12 +440,15 @@ int run_stylize(const Args& a) {
   std::vector<int> labels;
   std::vector<FoundLandmark> found;
   std::vector<std::string> fit_warnings;
+  std::vector<std::string> region_names;  // the template's planes, per label
   if (!a.labels_in.empty()) {
     labels = read_labels(a.labels_in, int(m.F.rows()));
+    region_names = read_region_names(a.labels_in);
   } else if (a.method == "template") {
     SurfaceTopology topo(m.F, int(m.V.rows()));
     TemplateFitResult fit = run_template(a, m, topo);
     labels = fit.labels;
+    region_names = fit.region_names;
     found = fit.landmarks;
     fit_warnings = fit.fit.warnings;
   } else {
@@ -466,6 +474,7 @@ int run_stylize(const Args& a) {
   t = Clock::now();
   Stylizer stylizer(m.V, m.F, labels, landmarks);
   seconds["setup"] = since(t);
+  stylizer.set_region_names(region_names);  // looks may name the template's planes
   stylizer.apply_look(look);
   t = Clock::now();
   const MatrixX3f& out = stylizer.update();

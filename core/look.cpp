@@ -8,6 +8,7 @@
 
 #include "look_json.h"
 #include "mesh/mesh.h"
+#include "regions/face_template.h"
 
 namespace lanteri {
 
@@ -156,6 +157,15 @@ int region_id(const json& v, int lowest, const std::string& where) {
   return v.get<int>();
 }
 
+// A region given by its face-template plane name; unknown names fail with a "did you mean".
+std::string plane_name(const json& v, const std::string& where) {
+  const auto& planes = face_template().planes;
+  const std::string name = v.get<std::string>();
+  if (std::find(planes.begin(), planes.end(), name) == planes.end())
+    fail(unknown_key(where + ": the face template has no plane", name, planes));
+  return name;
+}
+
 const json& list_of(const json& j, const char* key) {
   static const json empty = json::array();
   if (!j.contains(key) || j[key].is_null()) return empty;
@@ -191,8 +201,18 @@ BorderLook read_border(const json& b, const std::string& where) {
   if (!b.contains("regions") || !b["regions"].is_array() || b["regions"].size() != 2)
     fail(where + " needs \"regions\": [i, j]");
   BorderLook out;
-  out.i = region_id(b["regions"][0], 0, where + ".regions[0]");
-  out.j = region_id(b["regions"][1], -1, where + ".regions[1]");
+  const json& i = b["regions"][0];
+  const json& j = b["regions"][1];
+  if (i.is_string() || j.is_string()) {
+    if (!i.is_string() || !j.is_string())
+      fail(where + ".regions must be two region ids or two plane names, got " + describe(i) +
+           " and " + describe(j));
+    out.plane_i = plane_name(i, where + ".regions[0]");
+    out.plane_j = plane_name(j, where + ".regions[1]");
+  } else {
+    out.i = region_id(i, 0, where + ".regions[0]");
+    out.j = region_id(j, -1, where + ".regions[1]");
+  }
   out.exaggeration = optional_number(b, control_in(border_controls(), "exaggeration"), where);
   out.smoothing = optional_number(b, control_in(border_controls(), "smoothing"), where);
   return out;
@@ -205,7 +225,10 @@ RegionLook read_region(const json& r, const std::string& where) {
   check_keys(r, known, where + ": unknown key");
   if (!r.contains("region")) fail(where + " needs \"region\": r");
   RegionLook out;
-  out.region = region_id(r["region"], 0, where + ".region");
+  if (r["region"].is_string())
+    out.plane = plane_name(r["region"], where + ".region");
+  else
+    out.region = region_id(r["region"], 0, where + ".region");
   out.planarize = optional_number(r, control_in(region_controls(), "planarize"), where);
   return out;
 }
@@ -307,11 +330,12 @@ void validate_region(double planarize) {
 }
 
 bool BorderLook::operator==(const BorderLook& o) const {
-  return i == o.i && j == o.j && exaggeration == o.exaggeration && smoothing == o.smoothing;
+  return i == o.i && j == o.j && plane_i == o.plane_i && plane_j == o.plane_j &&
+         exaggeration == o.exaggeration && smoothing == o.smoothing;
 }
 
 bool RegionLook::operator==(const RegionLook& o) const {
-  return region == o.region && planarize == o.planarize;
+  return region == o.region && plane == o.plane && planarize == o.planarize;
 }
 
 Look look_from_json(const json& j) {
@@ -345,14 +369,14 @@ json look_json(const Look& look) {
       j[c.name] = style_param(look.globals, c.name);
   j["borders"] = json::array();
   for (const auto& b : look.borders) {
-    json e = {{"regions", {b.i, b.j}}};
+    json e = {{"regions", b.plane_i.empty() ? json{b.i, b.j} : json{b.plane_i, b.plane_j}}};
     if (b.exaggeration) e["exaggeration"] = *b.exaggeration;
     if (b.smoothing) e["smoothing"] = *b.smoothing;
     j["borders"].push_back(e);
   }
   j["regions"] = json::array();
   for (const auto& r : look.regions) {
-    json e = {{"region", r.region}};
+    json e = {{"region", r.plane.empty() ? json(r.region) : json(r.plane)}};
     if (r.planarize) e["planarize"] = *r.planarize;
     j["regions"].push_back(e);
   }

@@ -62,11 +62,15 @@ struct BorderLook {
   int i = 0, j = 0;                    // regions (j = -1: outside, smoothing only)
   std::optional<double> exaggeration;  // s_ij, unset = 1
   std::optional<double> smoothing;     // unset = the global smoothing
+  // Or the face template's plane names (both set; then i, j are unused): the border between
+  // those planes on a scan the template segmented, whatever its region ids.
+  std::string plane_i, plane_j;
   bool operator==(const BorderLook& o) const;
 };
 struct RegionLook {
   int region = 0;
   std::optional<double> planarize;  // mu_r, unset = the global planarize
+  std::string plane;                // or the face template's plane name (then region is unused)
   bool operator==(const RegionLook& o) const;
 };
 
@@ -74,7 +78,10 @@ struct RegionLook {
 //   {"exaggeration": 1.0, ..., "lanteri": true, "description": "...",
 //    "borders": [{"regions": [i, j], "exaggeration": s_ij, "smoothing": s}],
 //    "regions": [{"region": r, "planarize": mu_r}]}
-// Missing globals take their defaults; borders and regions not listed follow the globals.
+// Missing globals take their defaults; borders and regions not listed follow the globals. A
+// region may be named by its face-template plane instead ("regions": ["brow_l",
+// "upper_eye_socket_l"], "region": "nose_tip"): such a look carries over between scans the
+// template segmented, and on a mesh without those planes its named entries are skipped.
 struct Look {
   StyleParams globals;
   std::vector<BorderLook> borders;

@@ -176,6 +176,10 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   warnings_.insert(warnings_.end(), abstraction_->warnings.begin(), abstraction_->warnings.end());
   setup_seconds["abstraction"] = since(t0);
   const int K = abstraction_->graph.region_count;
+  input_label_.assign(size_t(K), -1);
+  for (size_t f = 0; f < labels.size(); ++f)
+    if (const int r = abstraction_->graph.labels[f]; r >= 0) input_label_[size_t(r)] = labels[f];
+  region_names_.assign(size_t(K), "");
   // The weight pyramid diffuses every region's weight tens of rings outwards: thousands of tiny
   // patches (random labels) would take minutes and gigabytes, so they are refused up front.
   constexpr int kMaxStylizedRegions = 2000;
@@ -327,8 +331,36 @@ int Stylizer::adjacency_pair(int i, int j) const {
 }
 
 bool Stylizer::fits(const BorderLook& b) const {
+  if (!b.plane_i.empty()) return !named_borders(b).empty();
   return (!b.exaggeration || adjacency_pair(b.i, b.j) >= 0) &&
          (!b.smoothing || smoothing_->border_index(b.i, b.j) >= 0);
+}
+
+void Stylizer::set_region_names(const std::vector<std::string>& names) {
+  for (size_t r = 0; r < region_names_.size(); ++r) {
+    const int l = input_label_[r];
+    region_names_[r] = l >= 0 && size_t(l) < names.size() ? names[size_t(l)] : "";
+  }
+}
+
+std::vector<int> Stylizer::named_regions(const std::string& plane) const {
+  std::vector<int> out;
+  for (size_t r = 0; r < region_names_.size(); ++r)
+    if (!plane.empty() && region_names_[r] == plane) out.push_back(int(r));
+  return out;
+}
+
+std::vector<std::pair<int, int>> Stylizer::named_borders(const BorderLook& b) const {
+  std::vector<std::pair<int, int>> out;
+  for (int i : named_regions(b.plane_i))
+    for (int j : named_regions(b.plane_j)) {
+      BorderLook pair = b;
+      pair.plane_i.clear();
+      pair.i = i;
+      pair.j = j;
+      if (fits(pair)) out.emplace_back(i, j);
+    }
+  return out;
 }
 
 int Stylizer::apply_look(const Look& look, bool skip_missing) {
@@ -341,15 +373,17 @@ int Stylizer::apply_look(const Look& look, bool skip_missing) {
   int skipped = 0;
   for (const auto& b : look.borders)
     if (!fits(b)) {
-      if (!skip_missing)
+      if (!skip_missing && b.plane_i.empty())
         throw InputError("the look sets border " + std::to_string(b.i) + "-" + std::to_string(b.j) +
                          ", which this mesh's regions do not have");
       ++skipped;
     }
-  auto has_region = [&](const RegionLook& r) { return r.region >= 0 && r.region < regions; };
+  auto has_region = [&](const RegionLook& r) {
+    return r.plane.empty() ? r.region >= 0 && r.region < regions : !named_regions(r.plane).empty();
+  };
   for (const auto& r : look.regions)
     if (!has_region(r)) {
-      if (!skip_missing)
+      if (!skip_missing && r.plane.empty())
         throw InputError("the look sets region " + std::to_string(r.region) +
                          ", but this mesh has " + std::to_string(regions) + " regions");
       ++skipped;
@@ -361,10 +395,21 @@ int Stylizer::apply_look(const Look& look, bool skip_missing) {
   std::fill(region_planarize_.begin(), region_planarize_.end(), NAN);
   solve_dirty_ = weights_dirty_ = transforms_dirty_ = many_borders_dirty_ = true;
   set_params(look.globals);
-  for (const auto& b : look.borders)
-    if (fits(b)) set_border(b.i, b.j, b.exaggeration.value_or(NAN), b.smoothing.value_or(NAN));
-  for (const auto& r : look.regions)
-    if (has_region(r)) set_region(r.region, r.planarize.value_or(NAN));
+  for (const auto& b : look.borders) {
+    if (!fits(b)) continue;
+    const double exaggeration = b.exaggeration.value_or(NAN), smoothing = b.smoothing.value_or(NAN);
+    if (b.plane_i.empty())
+      set_border(b.i, b.j, exaggeration, smoothing);
+    else
+      for (const auto& [i, j] : named_borders(b)) set_border(i, j, exaggeration, smoothing);
+  }
+  for (const auto& r : look.regions) {
+    if (!has_region(r)) continue;
+    if (r.plane.empty())
+      set_region(r.region, r.planarize.value_or(NAN));
+    else
+      for (int region : named_regions(r.plane)) set_region(region, r.planarize.value_or(NAN));
+  }
   return skipped;
 }
 

@@ -49,7 +49,14 @@ class Stylizer {
   // it does not list go back to following the globals. Everything is checked first, so a look
   // that does not fit throws InputError and changes nothing. With skip_missing, entries naming
   // a border or region this mesh lacks (a look from another scan) are skipped and counted.
+  // Entries naming face-template planes (look.h) apply to the borders and regions of those
+  // names (set_region_names); on a mesh without them they are skipped and counted, whatever
+  // skip_missing says, so one look serves scans the template segmented and others alike.
   int apply_look(const Look& look, bool skip_missing = false);
+  // Plane names of the input labels (names[l] for label l; "" or past the end: unnamed), as
+  // fit_template returns them; each region takes the name of the label it came from.
+  void set_region_names(const std::vector<std::string>& names);
+  const std::vector<std::string>& region_names() const { return region_names_; }
 
   // Full-resolution positions in the input's vertex order. The buffer is owned by the Stylizer
   // and rewritten by the next update(). `interactive`, while a slider is being dragged: each
@@ -96,8 +103,11 @@ class Stylizer {
                               const AbstractionOptions& options);
   static constexpr double kNothingOpens = 1e-6;  // degrees: no calibration below it
   void refresh_transforms();
-  int adjacency_pair(int i, int j) const;     // index into graph.adjacency, or -1
-  bool fits(const BorderLook& b) const;       // the border exists for each value it sets
+  int adjacency_pair(int i, int j) const;  // index into graph.adjacency, or -1
+  bool fits(const BorderLook& b) const;    // the border exists for each value it sets
+  // The regions named `plane`, and the region pairs (i, j) adjacent between two named planes.
+  std::vector<int> named_regions(const std::string& plane) const;
+  std::vector<std::pair<int, int>> named_borders(const BorderLook& b) const;
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
   void blend(const std::vector<char>* only = nullptr);  // only: the vertices these regions reach
@@ -143,8 +153,10 @@ class Stylizer {
   std::vector<std::string> warnings_;
 
   StyleParams params_;
-  std::vector<double> border_smoothing_;  // per smoothing border, NaN = global
-  std::vector<double> region_planarize_;  // per region, NaN = global
+  std::vector<double> border_smoothing_;   // per smoothing border, NaN = global
+  std::vector<double> region_planarize_;   // per region, NaN = global
+  std::vector<int> input_label_;           // per region, the input label it came from
+  std::vector<std::string> region_names_;  // per region, its plane name ("" unnamed)
   bool solve_dirty_ = true, weights_dirty_ = true, transforms_dirty_ = true;
   int dirty_border_ = -1;  // the one border whose smoothing changed, or -1 for all
   bool many_borders_dirty_ = false;

@@ -203,15 +203,28 @@ class Stylizer:
 
     def __init__(self, V, F, labels, landmarks: Mapping[str, LandmarkSpec] | None = None, *,
                  chord_tolerance: float = 0.2, default_width: float = 0.03, levels: int = 9,
-                 progress=None):
+                 progress=None, region_names: Sequence[str] | None = None):
         """``progress(fraction, stage)`` is called through the set-up (several times within its
-        long stages) and cancels it, raising ``Cancelled``, by returning False."""
+        long stages) and cancels it, raising ``Cancelled``, by returning False.
+        ``region_names``: the plane name of each label (``fit_template(...).region_names``), so
+        that looks naming face-template planes apply (``set_region_names``)."""
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)
         self._impl = _core.Stylizer(V, F, labels, _landmarks(V, F, landmarks),
                                     float(chord_tolerance), float(default_width), int(levels),
                                     _progress(progress))
+        if region_names is not None:
+            self.set_region_names(region_names)
+
+    def set_region_names(self, names: Sequence[str]) -> None:
+        """The plane name of each input label (names[l] for label l; "" unnamed): looks may then
+        name borders and regions by plane ("regions": ["brow_l", "upper_eye_socket_l"]). Each
+        region takes the name of the label it came from (``region_names``)."""
+        names = list(names)
+        if not all(isinstance(n, str) for n in names):
+            raise TypeError("region names must be strings")
+        self._impl.set_region_names(names)
 
     def set_params(self, **params) -> None:
         """Global controls by name (``lanteri.CONTROLS``: exaggeration, planarity, area, edge,

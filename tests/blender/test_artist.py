@@ -687,3 +687,28 @@ def test_face_template_segments_a_head_and_finds_landmarks(head):
     found = live.meshio.read_landmarks(head)
     assert {"nose_tip", "chin_tip"} <= set(found)
     assert bpy.ops.lanteri.update() == {"FINISHED"}, head.lanteri.error
+
+
+def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_path):
+    """Segmented by the face template, the region list shows plane names; `sculpted` names its
+    eight brow/cheekbone-to-eye-socket borders, which get their scale here; Save Look writes the
+    names, so the look carries over to another scan the template segmented."""
+    from lanteri.blender import looks, regions
+
+    if not regions.template_available():
+        pytest.skip("this build has no lanteri.fit_template")
+    for group in list(head.vertex_groups):
+        head.vertex_groups.remove(group)
+    head.lanteri.method = "TEMPLATE"
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
+    settings = head.lanteri
+    planes = {r.region: r.plane for r in settings.regions}
+    assert {"brow_l", "upper_eye_socket_l", "nose_tip", "chin"} <= set(planes.values())
+    assert bpy.ops.lanteri.apply_preset(preset="sculpted") == {"FINISHED"}, settings.error
+    scaled = {frozenset((planes[b.region], planes[b.other])) for b in settings.borders
+              if b.other >= 0 and b.exaggeration == pytest.approx(1.8)}
+    wanted = {frozenset(b["regions"]) for b in looks.preset("sculpted")["borders"]}
+    assert scaled == wanted
+    look = looks.from_settings(settings, by_plane=True)
+    assert {frozenset(b["regions"]) for b in look["borders"]} == wanted
+    assert bpy.ops.lanteri.update() == {"FINISHED"}, settings.error

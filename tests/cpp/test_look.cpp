@@ -66,8 +66,11 @@ TEST(Look, RoundTripKeepsEveryControl) {
   for (const auto& c : global_controls())
     if (!c.is_bool) set_style_param(look.globals, c.name, c.min + (f += 0.07) * (c.max - c.min));
   look.globals.coarse.lanteri = false;
-  look.borders = {{0, 1, 2.5, 0.5}, {2, -1, std::nullopt, 3.0}, {3, 4, 0.0, std::nullopt}};
-  look.regions = {{0, 0.75}, {5, std::nullopt}};
+  look.borders = {{0, 1, 2.5, 0.5, "", ""},
+                  {2, -1, std::nullopt, 3.0, "", ""},
+                  {3, 4, 0.0, std::nullopt, "", ""},
+                  {0, 0, 1.8, std::nullopt, "brow_l", "upper_eye_socket_l"}};
+  look.regions = {{0, 0.75, ""}, {5, std::nullopt, ""}, {0, 0.2, "nose_tip"}};
   const std::string text = look_to_json(look);
   for (const auto& c : global_controls())
     EXPECT_NE(text.find("\"" + c.name + "\""), std::string::npos) << c.name;
@@ -167,6 +170,16 @@ TEST(Look, BordersAndRegionsAreChecked) {
   EXPECT_NE(parse_error("{\"regions\": [{\"planarize\": 0.5}]}").find("needs \"region\""),
             std::string::npos);
   EXPECT_NE(parse_error("{\"regions\": [3]}").find("must be an object"), std::string::npos);
+  // Face-template plane names instead of ids.
+  EXPECT_EQ(border("\"regions\": [\"brow_l\", \"upper_eye_socket_l\"], \"exaggeration\": 2"), "");
+  EXPECT_EQ(border("\"regions\": [\"brow_l\", \"upper_eye_sockt_l\"]"),
+            "borders[1].regions[1]: the face template has no plane \"upper_eye_sockt_l\": did you "
+            "mean \"upper_eye_socket_l\"?");
+  EXPECT_NE(border("\"regions\": [\"brow_l\", 3]").find("two region ids or two plane names"),
+            std::string::npos);
+  EXPECT_EQ(parse_error("{\"regions\": [{\"region\": \"nose_tip\", \"planarize\": 0.5}]}"), "");
+  EXPECT_NE(parse_error("{\"regions\": [{\"region\": \"nose\"}]}").find("has no plane \"nose\""),
+            std::string::npos);
 }
 
 TEST(Look, UnknownKeysGetADidYouMean) {
@@ -236,19 +249,50 @@ TEST(Look, StylizerRefusesBadValuesAndNeverHalfApplies) {
 
   Look look;
   look.globals.coarse.exaggeration = 2.0;
-  look.borders = {{pair.i, pair.j, 2.0, std::nullopt}, {0, 0, 1.5, std::nullopt}};
+  look.borders = {{pair.i, pair.j, 2.0, std::nullopt, "", ""}, {0, 0, 1.5, std::nullopt, "", ""}};
   const std::string e = error_of([&] { s.apply_look(look); });
   EXPECT_NE(e.find("border 0-0"), std::string::npos) << e;
   EXPECT_EQ(s.params().coarse.exaggeration, before.coarse.exaggeration);
   EXPECT_EQ(s.apply_look(look, /*skip_missing=*/true), 1);
   EXPECT_EQ(s.params().coarse.exaggeration, 2.0);
   look.borders.pop_back();
-  look.regions = {{99, 0.5}};
+  look.regions = {{99, 0.5, ""}};
   EXPECT_NE(error_of([&] { s.apply_look(look); }).find("region 99"), std::string::npos);
-  look.regions = {{1, 0.5}, {-1, 0.5}};
+  look.regions = {{1, 0.5, ""}, {-1, 0.5, ""}};
   look.globals.coarse.exaggeration = 1.0;
   EXPECT_NE(error_of([&] { s.apply_look(look); }).find("region -1"), std::string::npos);
   EXPECT_EQ(s.params().coarse.exaggeration, 2.0);
+}
+
+TEST(Look, NamedPlanesApplyWhereTheMeshHasThem) {
+  const auto& h = test::head(4);
+  const test::NamedMesh head{"builtin_head(4)", h.V, h.F};
+  const std::vector<int> labels = test::vsa_labels(head, 12);
+  Stylizer s(h.V, h.F, labels);
+  const auto& pair = s.abstraction().graph.adjacency.front();
+  Look look;
+  look.globals.coarse.exaggeration = 1.5;
+  const MatrixX3d plain = (s.apply_look(look), s.update().cast<double>());
+  // Names for this mesh's labels (any names will do; a parsed look accepts only the template's).
+  std::vector<std::string> names;
+  for (int l = 0; l < 12; ++l) names.push_back("plane" + std::to_string(l));
+  look.borders = {{0, 0, 3.0, std::nullopt, names[size_t(pair.i)], names[size_t(pair.j)]}};
+  look.regions = {{0, 0.9, names[size_t(pair.i)]}};
+  // Unnamed regions: the named entries are skipped, even without skip_missing.
+  EXPECT_EQ(s.apply_look(look), 2);
+  EXPECT_EQ((s.update().cast<double>() - plain).norm(), 0.0);
+  s.set_region_names(names);
+  EXPECT_EQ(s.region_names()[size_t(pair.i)], names[size_t(pair.i)]);
+  EXPECT_EQ(s.apply_look(look), 0);
+  EXPECT_GT((s.update().cast<double>() - plain).rowwise().norm().maxCoeff(),
+            1e-3 * bounding_box_diagonal(h.V));
+  // The same look by ids gives the same result.
+  Look by_id = look;
+  by_id.borders = {{pair.i, pair.j, 3.0, std::nullopt, "", ""}};
+  by_id.regions = {{pair.i, 0.9, ""}};
+  const MatrixX3d named = s.update().cast<double>();
+  s.apply_look(by_id);
+  EXPECT_EQ((s.update().cast<double>() - named).norm(), 0.0);
 }
 
 }  // namespace

@@ -256,8 +256,9 @@ def test_sculpted_does_not_box_the_built_in_busts_lip():
     V, F, _ = lanteri.builtin_head(6)
     fit = lanteri.fit_template(V, F)
     names = list(fit.region_names)
-    s = lanteri.Stylizer(V, F, fit.labels, {lm.name: list(lm.position) for lm in fit.landmarks})
-    s.apply_look(lanteri.preset("sculpted"))
+    s = lanteri.Stylizer(V, F, fit.labels, {lm.name: list(lm.position) for lm in fit.landmarks},
+                         region_names=fit.region_names)  # as the CLI's main job does
+    assert s.apply_look(lanteri.preset("sculpted")) == 0  # its named borders all apply
     s.update()
     n0, n1 = np.asarray(s.region_normals_rest), np.asarray(s.region_normals_current)
 
@@ -270,3 +271,40 @@ def test_sculpted_does_not_box_the_built_in_busts_lip():
     assert degrees(n0[lip], n1[lip]) < 20
     sockets = [names.index(f"{p}_eye_socket_{side}") for p in ("upper", "lower") for side in "lr"]
     assert min(degrees(n0[r], n1[r]) for r in sockets) > 15
+
+
+def test_a_look_naming_template_planes_applies_where_the_planes_are(tmp_path):
+    """`sculpted` turns the brow and cheekbone planes against the eye-socket planes by name: on
+    the built-in bust segmented by the template the eight borders get their scale (they open 18
+    degrees against 15 with the global exaggeration alone); on a VSA cut of it they are skipped,
+    with no error, and the globals still apply."""
+    V, F, _ = lanteri.builtin_head(5)
+    fit = lanteri.fit_template(V, F)
+    names = list(fit.region_names)
+    look = lanteri.preset("sculpted")
+    named = [b for b in look["borders"] if isinstance(b["regions"][0], str)]
+    assert len(named) == 8
+    pairs = np.array([[names.index(p) for p in b["regions"]] for b in named])
+
+    def angles(n):
+        return np.degrees(np.arccos(np.clip(np.sum(n[pairs[:, 0]] * n[pairs[:, 1]], 1), -1, 1)))
+
+    opened = {}
+    for use_names in (True, False):
+        s = lanteri.Stylizer(V, F, fit.labels, region_names=names if use_names else None)
+        assert s.apply_look(look) == (0 if use_names else 8)
+        s.update()
+        opened[use_names] = np.mean(angles(np.asarray(s.region_normals_current))
+                                    - angles(np.asarray(s.region_normals_rest)))
+    assert opened[True] > 1.15 * opened[False] > 0, opened  # 18.4 against 14.5 degrees
+    vsa = lanteri.segment_vsa(V, F, regions=16)
+    s = lanteri.Stylizer(V, F, vsa)
+    assert s.apply_look(look) == 8
+    assert s.params["exaggeration"] == look["exaggeration"]
+    # A saved look keeps the names, and a misspelt plane is refused with a suggestion.
+    path = tmp_path / "named.json"
+    lanteri.save_look(path, look)
+    assert lanteri.load_look(path)["borders"][0]["regions"] == ["brow_l", "upper_eye_socket_l"]
+    bad = dict(look, borders=[{"regions": ["brow_l", "upper_eye_sockt_l"], "exaggeration": 2}])
+    with pytest.raises(ValueError, match='did you mean "upper_eye_socket_l"'):
+        lanteri.load_look(bad)

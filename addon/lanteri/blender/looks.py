@@ -1,7 +1,8 @@
 """Looks: every stylization control of an object as one dict, in the CLI's ``--params`` format.
 
 A look is {global name: value, "lanteri": bool, "borders": [{"regions": [i, j],
-"exaggeration", "smoothing"}], "regions": [{"region": r, "planarize"}]}. When the package offers
+"exaggeration", "smoothing"}], "regions": [{"region": r, "planarize"}]}; i, j and r may be face
+template plane names instead ("brow_l"), which apply on a mesh the template segmented. When the package offers
 ``lanteri.load_look`` / ``save_look`` / ``preset`` (the format's one definition, shared with the
 CLI), they validate and normalize; until then the checks below stand in. Applying a look is
 all-or-nothing: it is validated whole before a single property changes.
@@ -29,19 +30,27 @@ def preset(name):
     return dict(core.package().preset(name))
 
 
-def from_settings(settings, everything=False):
+def from_settings(settings, everything=False, by_plane=False):
     """The look of ``settings`` (``obj.lanteri``). Border and region entries at their defaults are
-    left out unless ``everything`` (then every border and region is listed)."""
+    left out unless ``everything`` (then every border and region is listed). ``by_plane``: name
+    the regions by their face-template plane where they have one, so that the look carries over
+    to other scans the template segmented."""
+    plane = {r.region: r.plane for r in settings.regions if r.plane} if by_plane else {}
+
+    def pair(b):
+        names = [plane.get(b.region), plane.get(b.other)]
+        return names if all(names) else [b.region, b.other]
+
     look = {name: float(getattr(settings, name)) for name in GLOBAL_KEYS}
     look["lanteri"] = bool(settings.lanteri)
     look["borders"] = [
-        {"regions": [b.region, b.other], "exaggeration": float(b.exaggeration),
+        {"regions": pair(b), "exaggeration": float(b.exaggeration),
          **({"smoothing": float(b.smoothing)} if b.use_smoothing else {})}
         for b in settings.borders
         if everything or b.exaggeration != 1.0 or b.use_smoothing
     ]
     look["regions"] = [
-        {"region": r.region, "planarize": float(r.planarize)}
+        {"region": plane.get(r.region, r.region), "planarize": float(r.planarize)}
         for r in settings.regions if r.use_planarize
     ]
     return look
@@ -101,10 +110,12 @@ def validate(look, settings):
     for k, entry in enumerate(borders):
         where = f"border {k + 1}"
         pair = entry.get("regions") if isinstance(entry, dict) else None
-        if (not isinstance(pair, list) or len(pair) != 2
-                or not all(isinstance(x, int) and not isinstance(x, bool) for x in pair)):
-            raise LanteriError(f"The look's {where} needs \"regions\": [i, j] (two integers).")
-        item = {"regions": [int(pair[0]), int(pair[1])],
+        named = isinstance(pair, list) and len(pair) == 2 and all(isinstance(x, str) for x in pair)
+        if not named and (not isinstance(pair, list) or len(pair) != 2
+                          or not all(isinstance(x, int) and not isinstance(x, bool) for x in pair)):
+            raise LanteriError(f"The look's {where} needs \"regions\": [i, j] (two integers, "
+                               "or two plane names of the face template).")
+        item = {"regions": list(pair) if named else [int(pair[0]), int(pair[1])],
                 "exaggeration": _number(f"The look's {where} exaggeration",
                                         entry.get("exaggeration", 1.0), 0.0, 10.0)}
         if entry.get("smoothing") is not None:
@@ -117,8 +128,10 @@ def validate(look, settings):
     clean["regions"] = []
     for k, entry in enumerate(regions):
         region = entry.get("region") if isinstance(entry, dict) else None
-        if not isinstance(region, int) or isinstance(region, bool) or region < 0:
-            raise LanteriError(f"The look's region entry {k + 1} needs \"region\": an index.")
+        if not isinstance(region, str) and (
+                not isinstance(region, int) or isinstance(region, bool) or region < 0):
+            raise LanteriError(f"The look's region entry {k + 1} needs \"region\": an index "
+                               "(or a plane name of the face template).")
         if entry.get("planarize") is None:
             continue
         clean["regions"].append({"region": region, "planarize": _number(
@@ -139,24 +152,38 @@ def apply(settings, look):
     for border in settings.borders:
         border.exaggeration, border.use_smoothing = 1.0, False
     for entry in look["borders"]:
-        border = find_border(settings, *entry["regions"])
-        if border is None:
+        matches = _named_borders(settings, *entry["regions"]) \
+            if isinstance(entry["regions"][0], str) else [find_border(settings, *entry["regions"])]
+        matches = [border for border in matches if border is not None]
+        if not matches:
             skipped += 1
             continue
-        border.exaggeration = entry["exaggeration"]
-        border.use_smoothing = "smoothing" in entry
-        if "smoothing" in entry:
-            border.smoothing = entry["smoothing"]
+        for border in matches:
+            border.exaggeration = entry["exaggeration"]
+            border.use_smoothing = "smoothing" in entry
+            if "smoothing" in entry:
+                border.smoothing = entry["smoothing"]
     for region in settings.regions:
         region.use_planarize = False
     for entry in look["regions"]:
         r = entry["region"]
-        if r >= len(settings.regions):
+        matches = [region for region in settings.regions if region.plane == r] \
+            if isinstance(r, str) else settings.regions[r:r + 1]
+        if not matches:
             skipped += 1
             continue
-        settings.regions[r].use_planarize = True
-        settings.regions[r].planarize = entry["planarize"]
+        for region in matches:
+            region.use_planarize = True
+            region.planarize = entry["planarize"]
     return skipped
+
+
+def _named_borders(settings, a, b):
+    """The borders between the regions whose template plane is ``a`` and those whose is ``b``."""
+    plane = {region.region: region.plane for region in settings.regions if region.plane}
+    return [border for border in settings.borders
+            if border.other >= 0 and {plane.get(border.region), plane.get(border.other)} == {a, b}
+            and a != b]
 
 
 def save(path, look):

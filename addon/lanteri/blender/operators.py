@@ -629,7 +629,7 @@ class LANTERI_OT_save_look(bpy.types.Operator, ExportHelper):
     def execute(self, context):
         obj = context.active_object
         try:
-            look = looks.from_settings(obj.lanteri)
+            look = looks.from_settings(obj.lanteri, by_plane=True)
             looks.validate(look, obj.lanteri)
             looks.save(self.filepath, look)
         except OSError as error:

@@ -195,7 +195,7 @@ class LANTERI_UL_regions(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_property,
                   index=0, flt_flag=0):
         split = layout.split(factor=0.5, align=True)
-        split.label(text=f"Plane {item.region}")
+        split.label(text=item.plane.replace("_", " ") if item.plane else f"Plane {item.region}")
         split.label(text=f"flat {item.planarize:.2f}" if item.use_planarize else "flat -")
 
 

@@ -117,6 +117,12 @@ class LanteriRegionSettings(bpy.types.PropertyGroup):
 
     __annotations__ = {
         "region": IntProperty(name="Region", default=0),
+        "plane": StringProperty(
+            name="Plane",
+            description="The face template's name for this plane (empty when the mesh was not "
+            "segmented by the template); looks may name it",
+            default="",
+        ),
         "use_planarize": BoolProperty(
             name="Own Flattening",
             description="Give this plane its own flattening instead of the global one",

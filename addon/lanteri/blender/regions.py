@@ -76,6 +76,7 @@ def compute(request, job=None):
     progress = job.report_progress if job is not None else None
     landmarks = {}
     fit_warning = None
+    label_names = []
     if request.method == "TEMPLATE":
         known = {name: data.V[vertex].tolist() for name, vertex in request.landmarks.items()}
         fit = core.package().fit_template(data.V, data.F, up="z", forward="-y",
@@ -84,6 +85,7 @@ def compute(request, job=None):
         landmarks = {name: vertex for name, vertex in _found_landmarks(fit.landmarks)
                      if name not in request.landmarks}  # the artist's own groups stay
         fit_warning = " ".join(_fit_warnings(fit.fit))
+        label_names = list(fit.region_names)
     elif request.method == "FACE_SETS":
         values, per_polygon = np.unique(request.face_sets, return_inverse=True)
         tri_labels = per_polygon.astype(np.int32)[data.tri_polygon]
@@ -102,7 +104,22 @@ def compute(request, job=None):
     if fit_warning:
         warnings.append(fit_warning)
     return {"labels": labels, "abstraction": abstraction, "warnings": warnings,
-            "landmarks": landmarks, "report": report}
+            "landmarks": landmarks, "report": report,
+            "planes": _region_planes(abstraction, labels[data.tri_polygon], label_names)}
+
+
+def _region_planes(abstraction, tri_labels, label_names):
+    """The template plane name of each of the abstraction's regions (the name of the label it
+    came from), or [] when the labels have no names."""
+    if not label_names:
+        return []
+    regions = np.asarray(abstraction.labels)
+    planes = [""] * abstraction.region_count
+    inside = regions >= 0
+    for r, label in zip(regions[inside], np.asarray(tri_labels)[inside]):
+        if not planes[r] and 0 <= label < len(label_names):
+            planes[r] = label_names[label]
+    return planes
 
 
 def store(obj, request, result):
@@ -124,8 +141,11 @@ def store(obj, request, result):
             border = settings.borders.add()
             border.region, border.other = int(r), -1
     settings.regions.clear()
+    planes = result.get("planes") or []
     for r in range(abstraction.region_count):
-        settings.regions.add().region = r
+        region = settings.regions.add()
+        region.region = r
+        region.plane = planes[r] if r < len(planes) else ""
     settings.active_border_index = 0
     settings.active_region_index = 0
     settings.setup_vertices, settings.setup_faces, settings.setup_topology = data.topology
