@@ -4,11 +4,12 @@
 
 Each head is an ICT-FaceKit sample from ../shared (30k vertices, re-triangulated, 0.3 mm of
 noise, tilted, Blender axes, cm). It is segmented by the face template (or VSA, 24 regions, with
---vsa), stylized with the preset and the landmarks the template found, and measured with its
-exact landmarks (ear bases: ICT vertices 6840 / 7567, at the tragus): the change of the eye-socket
-depth measures A-D (Section 3.1; Table 1 has sculptures +17 ... +63 % deeper than people), the
-worst change of the nine Lanteri measurements (at the exact landmarks, and at the found ones the
-constraints hold), the largest motion and the folded triangles.
+--vsa), stylized with the preset, the landmarks the template found and its plane names (for the
+preset's named borders), and measured with its exact landmarks (ear bases: ICT vertices 6840 /
+7567, at the tragus): the change of the eye-socket depth measures A-D (Section 3.1; Table 1 has
+sculptures +17 ... +63 % deeper than people), the worst change of the nine Lanteri measurements
+(at the exact landmarks, and at the found ones the constraints hold), the largest motion and the
+folded triangles.
 """
 
 from __future__ import annotations
