@@ -308,3 +308,24 @@ def test_a_look_naming_template_planes_applies_where_the_planes_are(tmp_path):
     bad = dict(look, borders=[{"regions": ["brow_l", "upper_eye_sockt_l"], "exaggeration": 2}])
     with pytest.raises(ValueError, match='did you mean "upper_eye_socket_l"'):
         lanteri.load_look(bad)
+
+
+def test_the_cli_carries_plane_names_from_segment_to_stylize(tmp_path):
+    """The main job's two steps: `segment --method template --labels-out` writes one plane name
+    per region and `stylize --labels` reads them, so `sculpted`'s named borders apply; without
+    the names in the labels file they are skipped (another output)."""
+    labels = tmp_path / "labels.json"
+    cli("segment", "builtin:head:5", "--method", "template", "-o", tmp_path / "seg.ply",
+        "--labels-out", labels)
+    data = json.loads(labels.read_text())
+    assert len(data["region_names"]) == data["regions"] and "brow_l" in data["region_names"]
+    unnamed = tmp_path / "unnamed.json"
+    unnamed.write_text(json.dumps({"labels": data["labels"]}))
+    outputs = {}
+    for name, path in (("named", labels), ("unnamed", unnamed)):
+        out = tmp_path / f"{name}.ply"
+        cli("stylize", "builtin:head:5", "--labels", path, "--preset", "sculpted", "-o", out)
+        outputs[name] = np.asarray(lanteri.load_mesh(out)[0])
+    V, _, _ = lanteri.builtin_head(5)
+    moved = np.linalg.norm(outputs["named"] - outputs["unnamed"], axis=1).max()
+    assert moved > 1e-3 * np.linalg.norm(V.max(axis=0) - V.min(axis=0))
