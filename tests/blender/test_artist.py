@@ -709,6 +709,10 @@ def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_p
               if b.other >= 0 and b.exaggeration == pytest.approx(1.8)}
     wanted = {frozenset(b["regions"]) for b in looks.preset("sculpted")["borders"]}
     assert scaled == wanted
+    from lanteri.blender import panels
+
+    brow = next(r.region for r in settings.regions if r.plane == "brow_l")
+    assert panels.side_name(settings, brow) == "brow l" and panels.side_name(settings, -1) == "out"
     look = looks.from_settings(settings, by_plane=True)
     assert {frozenset(b["regions"]) for b in look["borders"]} == wanted
     assert bpy.ops.lanteri.update() == {"FINISHED"}, settings.error

@@ -178,12 +178,21 @@ class LANTERI_MT_presets(bpy.types.Menu):
                                  ).preset = name
 
 
+def side_name(settings, region, outside="out"):
+    """A border side as the artist reads it: the face template's plane name where the mesh has
+    one ("brow l"), else the region's number."""
+    if region < 0:
+        return outside
+    if region < len(settings.regions) and settings.regions[region].plane:
+        return settings.regions[region].plane.replace("_", " ")
+    return str(region)
+
+
 class LANTERI_UL_borders(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_property,
                   index=0, flt_flag=0):
-        other = "out" if item.other < 0 else str(item.other)
-        split = layout.split(factor=0.34, align=True)
-        split.label(text=f"{item.region} | {other}")
+        split = layout.split(factor=0.34, align=True)  # names get clipped: the title below has them
+        split.label(text=f"{side_name(data, item.region)} | {side_name(data, item.other)}")
         if item.other >= 0:
             split.prop(item, "exaggeration", text="", emboss=False)
         else:
@@ -218,8 +227,8 @@ class LANTERI_PT_border(_LanteriPanel, bpy.types.Panel):
         border = active_border(settings)
         if border is None:
             return
-        other = "outside" if border.other < 0 else str(border.other)
-        layout.label(text=f"Border {border.region} | {other}")
+        layout.label(text=f"Border {side_name(settings, border.region)} | "
+                          f"{side_name(settings, border.other, 'outside')}")
         column = layout.column(align=True)
         if border.other >= 0:
             column.prop(border, "exaggeration", text="Exaggeration Scale")
