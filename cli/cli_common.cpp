@@ -45,6 +45,10 @@ std::vector<std::string> read_region_names(const std::string& path) {
       throw InputError("'" + path + "': \"region_names\" must be a list of plane names");
     out.push_back(n.get<std::string>());
   }
+  // Files written before the names were per region held one per template plane: not these ids.
+  if (!j.contains("regions") || !j["regions"].is_number_integer() ||
+      j["regions"].get<long long>() != (long long)out.size())
+    return {};
   return out;
 }
 

@@ -29,8 +29,8 @@ json read_json(const std::string& path);
 // Region labels: {"labels": [...]} (as `segment --labels-out` writes) or a bare list, one per
 // (triangulated) face.
 std::vector<int> read_labels(const std::string& path, int faces);
-// The "region_names" of a labels file `lanteri segment --method template` wrote (one per label),
-// or none.
+// The "region_names" of a labels file `lanteri segment --method template` wrote (one per region
+// of its labels), or none (also when they do not number its "regions").
 std::vector<std::string> read_region_names(const std::string& path);
 
 // Landmarks in mesh coordinates, {"nose_tip": [x, y, z], ...} or {"nose_tip": {"position":

@@ -475,7 +475,11 @@ int run_stylize(const Args& a) {
   Stylizer stylizer(m.V, m.F, labels, landmarks);
   seconds["setup"] = since(t);
   stylizer.set_region_names(region_names);  // looks may name the template's planes
-  stylizer.apply_look(look);
+  if (const int skipped = stylizer.apply_look(look))
+    fit_warnings.push_back(std::to_string(skipped) +
+                           " of the look's entries name face-template planes this mesh does not "
+                           "have (segment it with --method template to use them); they were "
+                           "skipped");
   t = Clock::now();
   const MatrixX3f& out = stylizer.update();
   seconds["update"] = since(t);

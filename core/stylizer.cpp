@@ -366,8 +366,13 @@ std::vector<std::pair<int, int>> Stylizer::named_borders(const BorderLook& b) co
 int Stylizer::apply_look(const Look& look, bool skip_missing) {
   // Check everything before changing anything.
   validate(look.globals);
-  for (const auto& b : look.borders)
+  for (const auto& b : look.borders) {
     validate_border(b.exaggeration.value_or(NAN), b.smoothing.value_or(NAN));
+    if (b.plane_i.empty() != b.plane_j.empty())
+      throw InputError("a border of the look names one plane (\"" + b.plane_i + b.plane_j +
+                       "\") and not the other: name both, as \"regions\": [\"brow_l\", "
+                       "\"upper_eye_socket_l\"]");
+  }
   for (const auto& r : look.regions) validate_region(r.planarize.value_or(NAN));
   const int regions = int(region_planarize_.size());
   int skipped = 0;

@@ -235,8 +235,9 @@ class Stylizer:
         """Sets every control from a look (a dict as ``load_look`` returns, or a file path):
         globals, per-border and per-region; borders and regions it does not list follow the
         globals again. Everything is checked first, so a bad look raises and changes nothing.
-        With ``skip_missing``, entries naming a border or region this mesh lacks (a look from
-        another scan) are skipped; returns how many."""
+        With ``skip_missing``, entries naming a border or region id this mesh lacks (a look from
+        another scan) are skipped; entries naming face-template planes it lacks (no
+        ``region_names``, or not those planes) are skipped either way. Returns how many."""
         return self._impl.apply_look(_native(look), bool(skip_missing))
 
     @property

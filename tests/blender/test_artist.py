@@ -716,3 +716,12 @@ def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_p
     look = looks.from_settings(settings, by_plane=True)
     assert {frozenset(b["regions"]) for b in look["borders"]} == wanted
     assert bpy.ops.lanteri.update() == {"FINISHED"}, settings.error
+
+
+def test_a_preset_says_when_its_named_planes_are_missing(segmented):
+    """On VSA regions `sculpted`'s eight named borders cannot apply: the preset's globals do, and
+    the status line says what was skipped and how to get them."""
+    assert bpy.ops.lanteri.apply_preset(preset="sculpted") == {"FINISHED"}, segmented.lanteri.error
+    assert segmented.lanteri.exaggeration == pytest.approx(1.5)
+    assert "8 of its entries name face-template planes" in segmented.lanteri.warning
+    assert all(b.exaggeration == 1.0 for b in segmented.lanteri.borders)

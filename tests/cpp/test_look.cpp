@@ -286,6 +286,10 @@ TEST(Look, NamedPlanesApplyWhereTheMeshHasThem) {
   EXPECT_EQ(s.apply_look(look), 0);
   EXPECT_GT((s.update().cast<double>() - plain).rowwise().norm().maxCoeff(),
             1e-3 * bounding_box_diagonal(h.V));
+  // Half a name is refused, and nothing changes.
+  Look half = look;
+  half.borders[0].plane_j.clear();
+  EXPECT_NE(error_of([&] { s.apply_look(half); }).find("names one plane"), std::string::npos);
   // The same look by ids gives the same result.
   Look by_id = look;
   by_id.borders = {{pair.i, pair.j, 3.0, std::nullopt, "", ""}};

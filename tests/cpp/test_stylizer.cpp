@@ -213,6 +213,15 @@ TEST(Stylizer, ExaggerationIsCalibratedAcrossChordTolerances) {
     opened[k] = stylizers[k]->solver().mean_opening();
   }
   EXPECT_GT(uncalibrated, 1.2 * opened[0]);
+  // Measuring leaves a solver as it was: a solve after it ends where one before it did.
+  CoarseSolver solver(fine_abstraction, {});
+  solver.solve(true);
+  const std::vector<double> before = solver.state();
+  EXPECT_NEAR(solver.unit_opening(), uncalibrated, 1e-9);
+  EXPECT_EQ(solver.exaggeration_scale(), 1.0);
+  solver.solve(true);
+  for (size_t k = 0; k < before.size(); ++k)
+    ASSERT_NEAR(solver.state()[k], before[k], 1e-6 * bounding_box_diagonal(c.mesh.V)) << k;
   EXPECT_LT(calibrated.solver().exaggeration_scale(), 0.85);
   EXPECT_NEAR(opened[1], opened[0], 0.15 * opened[0]) << "uncalibrated: " << uncalibrated;
 }

@@ -35,7 +35,13 @@ def from_settings(settings, everything=False, by_plane=False):
     left out unless ``everything`` (then every border and region is listed). ``by_plane``: name
     the regions by their face-template plane where they have one, so that the look carries over
     to other scans the template segmented."""
-    plane = {r.region: r.plane for r in settings.regions if r.plane} if by_plane else {}
+    # Only names that stand for one region: a plane split in patches keeps its ids, so a saved
+    # look gives each patch its own value back.
+    count = {}
+    for r in settings.regions:
+        count[r.plane] = count.get(r.plane, 0) + 1
+    plane = {r.region: r.plane for r in settings.regions
+             if r.plane and count[r.plane] == 1} if by_plane else {}
 
     def pair(b):
         names = [plane.get(b.region), plane.get(b.other)]
@@ -110,7 +116,8 @@ def validate(look, settings):
     for k, entry in enumerate(borders):
         where = f"border {k + 1}"
         pair = entry.get("regions") if isinstance(entry, dict) else None
-        named = isinstance(pair, list) and len(pair) == 2 and all(isinstance(x, str) for x in pair)
+        named = isinstance(pair, list) and len(pair) == 2 and all(
+            isinstance(x, str) and x for x in pair)
         if not named and (not isinstance(pair, list) or len(pair) != 2
                           or not all(isinstance(x, int) and not isinstance(x, bool) for x in pair)):
             raise LanteriError(f"The look's {where} needs \"regions\": [i, j] (two integers, "
@@ -128,7 +135,7 @@ def validate(look, settings):
     clean["regions"] = []
     for k, entry in enumerate(regions):
         region = entry.get("region") if isinstance(entry, dict) else None
-        if not isinstance(region, str) and (
+        if region == "" or not isinstance(region, str) and (
                 not isinstance(region, int) or isinstance(region, bool) or region < 0):
             raise LanteriError(f"The look's region entry {k + 1} needs \"region\": an index "
                                "(or a plane name of the face template).")

@@ -688,10 +688,12 @@ class LANTERI_OT_apply_preset(bpy.types.Operator):
     def execute(self, context):
         obj = context.active_object
         try:
-            looks.apply(obj.lanteri, looks.preset(self.preset))
+            skipped = looks.apply(obj.lanteri, looks.preset(self.preset))
         except Exception as error:
             return _fail(self, obj, error)
-        _ok(obj, f"Applied the preset look '{self.preset}'.")
+        note = (f"{skipped} of its entries name face-template planes these regions do not have "
+                "(segment with the Face template to use them)" if skipped else "")
+        _ok(obj, f"Applied the preset look '{self.preset}'.", sentence(note))
         return {"FINISHED"}
 
 
