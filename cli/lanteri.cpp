@@ -349,10 +349,9 @@ int run_segment(const Args& a) {
     j["adjacency"] = adjacency;
     if (from_template) {
       // Per region of the labels written (a plane split in patches names each of them).
-      std::vector<std::string> names(size_t(abs.graph.region_count));
-      for (size_t f = 0; f < abs.graph.labels.size(); ++f)
-        if (const int r = abs.graph.labels[f], l = fit.labels[f]; r >= 0 && l >= 0)
-          names[size_t(r)] = fit.region_names[size_t(l)];
+      std::vector<std::string> names;
+      for (int l : region_sources(abs.graph, fit.labels))
+        names.push_back(l >= 0 ? fit.region_names[size_t(l)] : "");
       j["region_names"] = names;
       j["landmarks"] = landmarks_json(fit.landmarks);
       j["fit"] = fit_json(fit.fit);

@@ -176,9 +176,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   warnings_.insert(warnings_.end(), abstraction_->warnings.begin(), abstraction_->warnings.end());
   setup_seconds["abstraction"] = since(t0);
   const int K = abstraction_->graph.region_count;
-  input_label_.assign(size_t(K), -1);
-  for (size_t f = 0; f < labels.size(); ++f)
-    if (const int r = abstraction_->graph.labels[f]; r >= 0) input_label_[size_t(r)] = labels[f];
+  input_label_ = region_sources(abstraction_->graph, labels);
   region_names_.assign(size_t(K), "");
   // The weight pyramid diffuses every region's weight tens of rings outwards: thousands of tiny
   // patches (random labels) would take minutes and gigabytes, so they are refused up front.

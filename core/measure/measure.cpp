@@ -34,12 +34,6 @@ const std::vector<DepthMeasure>& depth_measures() {
   return all;
 }
 
-double degrees(double radians) { return radians * 180.0 / M_PI; }
-
-double angle_between(const Vec3& a, const Vec3& b) {
-  return degrees(std::atan2(a.cross(b).norm(), a.dot(b)));
-}
-
 std::map<std::string, Vec3> landmark_points(const MatrixX3d& V, const MatrixX3i& F,
                                             const std::map<std::string, Landmark>& landmarks) {
   std::map<std::string, Vec3> points;

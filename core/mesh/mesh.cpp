@@ -272,6 +272,10 @@ double bounding_box_diagonal(const MatrixX3d& V) {
   return (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
 }
 
+double angle_between(const Vec3& a, const Vec3& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+}
+
 MeshReport analyze_mesh(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo) {
   MeshReport r;
   r.vertices = int(V.rows());

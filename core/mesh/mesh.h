@@ -101,4 +101,7 @@ MatrixX3d vertex_normals(const MatrixX3d& V, const MatrixX3i& F);
 // Length of the bounding-box diagonal (the scale every relative tolerance refers to).
 double bounding_box_diagonal(const MatrixX3d& V);
 
+// The angle between two vectors, in degrees (atan2: accurate near 0 and 180 too).
+double angle_between(const Vec3& a, const Vec3& b);
+
 }  // namespace lanteri

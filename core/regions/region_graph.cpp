@@ -227,4 +227,11 @@ RegionGraph build_region_graph(const MatrixX3d& V, const MatrixX3i& F, const Sur
   return g;
 }
 
+std::vector<int> region_sources(const RegionGraph& graph, const std::vector<int>& labels) {
+  std::vector<int> source(size_t(graph.region_count), -1);
+  for (size_t f = 0; f < labels.size() && f < graph.labels.size(); ++f)
+    if (const int r = graph.labels[f]; r >= 0) source[size_t(r)] = labels[f];
+  return source;
+}
+
 }  // namespace lanteri

@@ -49,4 +49,8 @@ struct RegionGraph {
 RegionGraph build_region_graph(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
                                const std::vector<int>& labels);
 
+// #K: the input label each region of `graph` came from (a split label's patches all name it;
+// -1 for an empty region). `labels` are the ones the graph was built from.
+std::vector<int> region_sources(const RegionGraph& graph, const std::vector<int>& labels);
+
 }  // namespace lanteri

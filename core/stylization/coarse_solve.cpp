@@ -508,15 +508,13 @@ SolveReport CoarseSolver::solve(bool converge, int max_iterations) {
 double CoarseSolver::mean_opening() const {
   const std::vector<Vec3> now = current_normals();
   const auto& adj = abs_.graph.adjacency;
-  auto degrees = [](const Vec3& a, const Vec3& b) {
-    return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / M_PI;
-  };
   double sum = 0;
   int count = 0;
   for (const auto& pair : adj) {
     const auto i = size_t(pair.i), j = size_t(pair.j);
     if (!region_active_[i] || !region_active_[j]) continue;
-    sum += std::abs(degrees(now[i], now[j]) - degrees(rest_normal_[i], rest_normal_[j]));
+    sum +=
+        std::abs(angle_between(now[i], now[j]) - angle_between(rest_normal_[i], rest_normal_[j]));
     ++count;
   }
   return count ? sum / count : 0.0;
@@ -534,7 +532,8 @@ double CoarseSolver::unit_opening() {
   exaggeration_scale_ = 1.0;
   if (rest_dirty_) solve_rest();
   // From rest at a slider update's tolerance: a calibration needs the opening to a few percent,
-  // and a solve converged to a solve from rest's (1e-9) took 0.5 s of a 375k head's set-up.
+  // and converging as a solve from rest does (1e-9) made the 375k head's solver set-up 1.3 s
+  // at chord 0.1 (0.55 s this way).
   x_ = rest_x_;
   cold_ = false;
   run(false);
