@@ -38,6 +38,7 @@ add_library(lanteri_core STATIC
   transfer/smoothing_field.cpp
   transfer/harmonic.cpp
   transfer/anchor_correction.cpp
+  transfer/fold_relief.cpp
   stylizer.cpp
   look.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/looks/presets.cpp

@@ -17,7 +17,7 @@ double since(Clock::time_point t0) {
 // Skinning weights at a landmark: its vertex's, or its face's vertices' blended barycentrically.
 LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F,
                        const BlendWeights& w, const AnchorCorrection& correction,
-                       const Abstraction& abstraction, const std::vector<double>& guard, int K) {
+                       const Abstraction& abstraction, int K) {
   LandmarkBlend b;
   b.point = landmark_position(V, F, l);
   std::map<int, double> acc;
@@ -28,9 +28,10 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
     }
   };
   if (l.vertex >= 0)
-    add(l.vertex, 1.0);
+    b.support = {{l.vertex, 1.0}};
   else
-    for (int k = 0; k < 3; ++k) add(F(l.face, k), l.barycentric[k]);
+    for (int k = 0; k < 3; ++k) b.support.push_back({F(l.face, k), l.barycentric[k]});
+  for (const auto& [v, f] : b.support) add(v, f);
   for (const auto& [region, x] : acc) {
     const int r = region;  // a lambda may not capture a structured binding (C++17)
     b.regions.push_back(r);
@@ -43,11 +44,7 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
       if (kappa.empty()) kappa.assign(k.size(), 0.0);
       for (size_t a = 0; a < k.size() && a < kappa.size(); ++a) kappa[a] += f * k[a];
     };
-    if (l.vertex >= 0)
-      add_kappa(l.vertex, 1.0);
-    else
-      for (int k = 0; k < 3; ++k) add_kappa(F(l.face, k), l.barycentric[k]);
-    for (double& k : kappa) k *= guard[size_t(r)];
+    for (const auto& [v, f] : b.support) add_kappa(v, f);
     b.kappa.push_back(std::move(kappa));
   }
   return b;
@@ -194,7 +191,6 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   t0 = Clock::now();
   correction_ =
       std::make_unique<AnchorCorrection>(V, F_, *topo_, *abstraction_, *pyramid_, correcting);
-  guard_ = sliver_guard(*abstraction_);
   setup_seconds["anchor_correction"] = since(t0);
   t0 = Clock::now();
   smoothing_ = std::make_unique<SmoothingField>(V, F_, *topo_, abstraction_->graph, smoothing);
@@ -217,18 +213,16 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   for (const auto& m : measures_) {
     LanteriConstraint c;
     c.kind = m.kind;
-    c.a =
-        blend_at(landmarks_.at(m.a), V, F_, blend_weights_, *correction_, *abstraction_, guard_, K);
+    c.a = blend_at(landmarks_.at(m.a), V, F_, blend_weights_, *correction_, *abstraction_, K);
     if (!m.b.empty())
-      c.b = blend_at(landmarks_.at(m.b), V, F_, blend_weights_, *correction_, *abstraction_, guard_,
-                     K);
+      c.b = blend_at(landmarks_.at(m.b), V, F_, blend_weights_, *correction_, *abstraction_, K);
     constraints.push_back(std::move(c));
   }
   solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints));
   calibrate_exaggeration(V, labels, abstraction_options);
   transforms_.assign(size_t(K) + 1, Affine{});
   residuals_.resize(size_t(K));
-  unfold_scale_.assign(size_t(K), 1.0);
+  share_.assign(size_t(V.rows()), 1.0f);
   for (int r = 0; r < K; ++r)
     residuals_[size_t(r)].setZero(Eigen::Index(abstraction_->region_anchors[size_t(r)].size()), 3);
   out_.resize(V.rows(), 3);
@@ -251,6 +245,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   }
   // Positions in float: the output is float32, so double input adds nothing to it.
   V_ = V.cast<float>();
+  relief_ = std::make_unique<FoldRelief>(V_, float(kFoldReach * solver_->mean_edge_length()));
   diagonal_ = bounding_box_diagonal(V);
   // Give the set-up's scratch memory back to the system, so what stays is what updates use.
   malloc_trim(0);
@@ -442,7 +437,6 @@ void Stylizer::refresh_transforms() {
     const Vec3 n = normals[size_t(r)];
     MatrixX3d residuals = solver_->region_residuals(r);
     residuals -= mu[size_t(r)] * (residuals * n) * n.transpose();
-    residuals *= guard_[size_t(r)];
     residuals_[size_t(r)] = residuals.cast<float>();
   }
   transforms_[size_t(K)] = Affine{};
@@ -454,6 +448,7 @@ Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
   const uint16_t* q = blend_weights_.weight.data() + size_t(v) * S;
   const int K = abstraction_->graph.region_count;
   const Eigen::Vector3d x = V_.row(v).cast<double>();
+  const double share = share_[size_t(v)];
   Eigen::Vector3d y = Eigen::Vector3d::Zero();
   for (int s = 0; s < S; ++s) {
     if (q[s] == 0) continue;
@@ -462,27 +457,26 @@ Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
     // so the weights sum to 1 within 1e-16 and lambda_d = 0 gives the scan back bit for bit.
     const double w = double(q[s]) / SparseWeights::kScale;
     y += w * transforms_[size_t(r)](x);
-    if (corrected && r < K && unfold_scale_[size_t(r)] > 0)
-      correction_->add(v, r, residuals_[size_t(r)].data(), w * unfold_scale_[size_t(r)], y);
+    if (corrected && r < K && share > 0)
+      correction_->add(v, r, residuals_[size_t(r)].data(), w * share, y);
   }
   return y;
 }
 
-bool Stylizer::touches(int v, const std::vector<char>& regions) const {
-  bool any = false;
-  for_each_blend_region(blend_weights_, v, int(regions.size()),
-                        [&](int r) { any = any || regions[size_t(r)]; });
-  return any;
-}
-
-void Stylizer::blend(const std::vector<char>* only) {
+void Stylizer::blend(const std::vector<int>* only) {
   const int nV = int(V_.rows());
-  if (only) moved_.assign(size_t(nV), 0);
+  if (!only) {
 #pragma omp parallel for schedule(static)
-  for (int v = 0; v < nV; ++v) {
-    if (only && !touches(v, *only)) continue;
+    for (int v = 0; v < nV; ++v) out_.row(v) = blended(v).cast<float>();
+    return;
+  }
+  moved_.assign(size_t(nV), 0);
+  const int n = int(only->size());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) {
+    const int v = (*only)[size_t(i)];
     out_.row(v) = blended(v).cast<float>();
-    if (only) moved_[size_t(v)] = 1;
+    moved_[size_t(v)] = 1;
   }
 }
 
@@ -493,33 +487,37 @@ double Stylizer::unfolding_share(int f) const {
     return rest.dot((b - a).cross(c - a));
   };
   const Eigen::Vector3f a1 = out_.row(v[0]), b1 = out_.row(v[1]), c1 = out_.row(v[2]);
-  if (facing(a1, b1, c1) >= 0) return 1.0;
+  const float rest_area = rest.squaredNorm();  // the rest's signed area (doubled, squared)
+  const float now = facing(a1, b1, c1);
+  if (now >= float(kKeptArea) * rest_area) return 1.0;
   const Eigen::Vector3f a0 = blended(v[0], false).cast<float>();
   const Eigen::Vector3f b0 = blended(v[1], false).cast<float>();
   const Eigen::Vector3f c0 = blended(v[2], false).cast<float>();
-  if (facing(a0, b0, c0) < 0) return -1.0;
-  // The face's signed area is quadratic in the share t, positive at 0 and negative at 1: one root
-  // between, found by bisection.
+  const float alone = facing(a0, b0, c0);
+  if (alone <= 0) return -1.0;
+  const float target = float(kKeptArea) * std::min(rest_area, alone);
+  if (now >= target) return 1.0;
+  // The face's signed area is quadratic in the share t, above the target at 0 and below it at 1:
+  // one crossing between, found by bisection.
   double lo = 0.0, hi = 1.0;
   for (int i = 0; i < 20; ++i) {
     const float t = float(0.5 * (lo + hi));
-    (facing(a0 + t * (a1 - a0), b0 + t * (b1 - b0), c0 + t * (c1 - c0)) >= 0 ? lo : hi) = t;
+    (facing(a0 + t * (a1 - a0), b0 + t * (b1 - b0), c0 + t * (c1 - c0)) >= target ? lo : hi) = t;
   }
   return lo;
 }
 
-std::vector<char> Stylizer::unfold(bool moved_only) {
+std::vector<int> Stylizer::unfold(bool moved_only) {
   // The anchor correction follows the coarse solution where it bends a region; where the coarse
   // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. Each folded
-  // triangle's output is linear in the correction of its regions, so the share at which it
-  // unfolds is found on that line; its regions take kMargin of the least share of any triangle
-  // they fold (none under kFloor): a whole region's correction scales, so the output stays
-  // smooth. A triangle the blend of the region transforms folds by itself is not the
-  // correction's doing, and scaling it would not mend it. After a pass, only the faces it moved
-  // can fold: a folded face's regions were all scaled.
-  constexpr double kMargin = 0.8, kFloor = 0.05;
+  // triangle's output is linear in the share of the correction it gets, so the share at which it
+  // keeps kKeptArea of its area is found on that line; around it the share drops to that (none
+  // under kFloor), fading back within fold_reach() (transfer/fold_relief.h). A triangle the blend
+  // of the region transforms folds by itself is not the correction's doing, and scaling it would
+  // not mend it. After a pass, only the faces it moved can fold.
+  constexpr double kFloor = 0.05;
   const int nF = int(faces_.size());
-  std::vector<double> share(unfold_scale_.size(), 1.0);
+  std::vector<std::pair<int, double>> folded;  // face, share at which it unfolds
 #pragma omp parallel for schedule(static)
   for (int f = 0; f < nF; ++f) {
     const auto& v = faces_[size_t(f)];
@@ -528,40 +526,50 @@ std::vector<char> Stylizer::unfold(bool moved_only) {
     const double t = unfolding_share(f);
     if (t < 0 || t >= 1) continue;
 #pragma omp critical(lanteri_unfold)
-    for (int k = 0; k < 3; ++k)
-      for_each_blend_region(blend_weights_, v[k], int(share.size()),
-                            [&](int r) { share[size_t(r)] = std::min(share[size_t(r)], t); });
+    folded.push_back({f, t});
   }
-  std::vector<char> hit(unfold_scale_.size(), 0);
-  bool any = false;
-  for (size_t r = 0; r < hit.size(); ++r) {
-    hit[r] = share[r] < 1.0 && unfold_scale_[r] > 0;
-    if (!hit[r]) continue;
-    const double scaled = unfold_scale_[r] * kMargin * share[r];
-    unfold_scale_[r] = scaled < kFloor ? 0.0 : scaled;
-    any = true;
+  if (folded.empty()) return {};
+  std::sort(folded.begin(), folded.end());  // in face order: the same output on every run
+  std::vector<Fold> folds;
+  for (const auto& [f, t] : folded) {
+    const auto& v = faces_[size_t(f)];
+    Fold fold;
+    fold.centre = (V_.row(v[0]) + V_.row(v[1]) + V_.row(v[2])) / 3.0f;
+    for (int k = 0; k < 3; ++k) {
+      fold.radius = std::max(fold.radius, (V_.row(v[k]) - fold.centre.transpose()).norm());
+      for_each_blend_region(blend_weights_, v[k], abstraction_->graph.region_count,
+                            [&](int r) { fold.regions.push_back(uint16_t(r)); });
+    }
+    fold.share = float(t);
+    folds.push_back(std::move(fold));
   }
-  if (!any) hit.clear();
-  return hit;
+  relieved_ = true;
+  return relief_->relieve(V_, blend_weights_, folds, float(fold_reach()), float(kFloor), share_);
+}
+
+double Stylizer::fold_reach() const {
+  return kFoldReach * (timings_.unfold_passes ? 2.0 : 1.0) * solver_->mean_edge_length();
 }
 
 void Stylizer::settle_correction(bool cold, bool interactive) {
-  // Scale down the folding regions' correction until nothing folds (at most kPasses scalings;
-  // the last is not checked again). The Lanteri constraints see the correction, so with them on
-  // each of the first kSolves scalings is followed by a warm re-solve and a whole blend, which
-  // the next check then reads; later scalings redo only the scaled regions' vertices, and their
-  // check only the faces those moved, and leave the constraints solved with the scale of the
-  // last re-solve.
+  // Lower the correction around the folds until nothing folds (at most kPasses passes; the last
+  // is not checked again). The Lanteri constraints see the correction at their landmarks, so
+  // with them on, each of the first kSolves passes that lowers it there is followed by a warm
+  // re-solve and a whole blend, which the next check then reads. Other passes redo only the
+  // vertices whose share they lowered, and their check only the faces those moved; after kSolves
+  // re-solves the constraints stay solved with the shares of the last. (Most reliefs stay clear
+  // of the landmarks: on the 375k head an update re-solved once per update when a fold scaled
+  // its regions' whole correction.)
   constexpr int kPasses = 6, kSolves = 2;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
   int solves = 0;
   bool moved_only = false;
   while (timings_.unfold_passes < kPasses) {
-    const std::vector<char> hit = unfold(moved_only);
-    if (hit.empty()) break;
+    const std::vector<int> moved = unfold(moved_only);
+    if (moved.empty()) break;
     ++timings_.unfold_passes;
-    if (resolve && solves < kSolves) {
-      solver_->set_correction_scale(unfold_scale_);
+    // A relief that leaves the landmarks' shares as they were leaves the solve as it was.
+    if (resolve && solves < kSolves && solver_->set_correction_share(share_)) {
       if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
       const int iterations = last_solved_ ? last_solve_.iterations : 0;
       last_solve_ = solve_coarse(cold, interactive);
@@ -573,7 +581,7 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
       blend();
       moved_only = false;
     } else {
-      blend(&hit);
+      blend(&moved);
       moved_only = true;
     }
   }
@@ -594,21 +602,26 @@ const MatrixX3f& Stylizer::update(bool interactive) {
   last_solved_ = false;
   last_domains_ = 0;
   bool changed = false;
-  if (!interactive && !settled_) solve_dirty_ = true;  // finish what a drag's solves left short
-  if (solve_dirty_ &&
-      std::any_of(unfold_scale_.begin(), unfold_scale_.end(), [](double x) { return x != 1.0; })) {
-    // A new solve starts from the whole correction; unfold() scales it down where it folds.
-    unfold_scale_.assign(unfold_scale_.size(), 1.0);
-    solver_->set_correction_scale(unfold_scale_);
+  // Finish what a drag's capped solves left short, to the tolerance of a solve from rest: a warm
+  // solve from the last capped step could stop in a flat valley (the built-in head at lambda_d
+  // 2.5: 0.05 % above the plain path's energy, its anchors 0.53 % of the diagonal away).
+  const bool finishing = !interactive && !settled_;
+  if (finishing) solve_dirty_ = true;
+  if (solve_dirty_ && relieved_) {
+    // A new solve starts from the whole correction; unfold() lowers it where it folds.
+    std::fill(share_.begin(), share_.end(), 1.0f);
+    solver_->set_correction_share({});
+    relieved_ = false;
   }
-  const bool cold = whole_state_.empty();  // the first solve: a one-shot result (the CLI's)
+  // The first solve (a one-shot result, the CLI's) and a drag's finish converge fully.
+  const bool cold = whole_state_.empty() || finishing;
   if (solve_dirty_) {
     auto t0 = Clock::now();
     solver_->set_weights(params_.coarse);
     solver_->set_planarization(planarization());
     if (!whole_state_.empty()) solver_->set_state(whole_state_);
     settled_ = true;  // a new minimum to reach: a capped solve below says if it stopped short
-    last_solve_ = solve_coarse(false, interactive);
+    last_solve_ = solve_coarse(finishing, interactive);
     whole_state_ = solver_->state();
     solve_dirty_ = false;
     transforms_dirty_ = true;
@@ -700,9 +713,10 @@ std::vector<double> Stylizer::measure_changes(const MatrixX3d& P) const {
 
 size_t Stylizer::bytes() const {
   const size_t nV = size_t(V_.rows());
-  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + faces_.size() * 12 +
-         field_.size() * 4 + blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 2 +
-         nV * 12 /*out*/ + nV * 12 /*V as float*/ + nV /*moved*/;
+  return pyramid_->bytes() + smoothing_->bytes() + correction_->bytes() + relief_->bytes() +
+         faces_.size() * 12 + nV * 4 /*share*/ + field_.size() * 4 +
+         blend_weights_.region.size() * 2 + blend_weights_.weight.size() * 2 + nV * 12 /*out*/ +
+         nV * 12 /*V as float*/ + nV /*moved*/;
 }
 
 MatrixX3d stylize(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& labels,

@@ -14,6 +14,7 @@
 #include "stylization/coarse_solve.h"
 #include "stylization/lanteri_constraints.h"
 #include "transfer/anchor_correction.h"
+#include "transfer/fold_relief.h"
 #include "transfer/skinning_pyramid.h"
 #include "transfer/smoothing_field.h"
 
@@ -23,8 +24,7 @@ using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
-  int unfold_passes =
-      0;  // times the folding regions' correction was scaled down (Stylizer::unfold)
+  int unfold_passes = 0;  // times the correction was lowered around folds (Stylizer::unfold)
 };
 
 class Stylizer {
@@ -110,16 +110,30 @@ class Stylizer {
   std::vector<std::pair<int, int>> named_borders(const BorderLook& b) const;
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
-  void blend(const std::vector<char>* only = nullptr);  // only: the vertices these regions reach
-  // v's output: the blend of T_r plus (if corrected) the anchor correction times unfold_scale_.
+  void blend(const std::vector<int>* only = nullptr);  // only: these vertices
+  // v's output: the blend of T_r plus (if corrected) the anchor correction times share_[v].
   Eigen::Vector3d blended(int v, bool corrected = true) const;
-  bool touches(int v, const std::vector<char>& regions) const;  // a blend weight in one of them
-  // The share of its current correction at which faces_[f] stops folding: 1 if it does not
-  // fold, -1 if the blend of the region transforms folds it by itself.
+  // The share of its current correction at which faces_[f] keeps kKeptArea of its area (of the
+  // rest's, or of what the blend of the region transforms alone leaves it where that is less): 1
+  // if it keeps that now, -1 if the blend alone folds it.
   double unfolding_share(int f) const;
-  // Scales down the folding regions' correction and returns them (moved_only: only faces with a
-  // vertex the last incremental blend moved are checked).
-  std::vector<char> unfold(bool moved_only);
+  // A face is relieved before it folds, and by a share that grows from nothing as it shrinks
+  // past a fifth of its area: the relief is continuous in the solution, so a drag and a direct
+  // solve relieve alike. Relieving to 0.8 of the share at which a face unfolds (as before) jumped
+  // from nothing to 0.8 as a face crossed zero area: a finished drag ended 0.57 % of the
+  // diagonal from a direct solve on a 30k head, 0.04 % now (tests/python/test_stylizer.py).
+  static constexpr double kKeptArea = 0.2;
+  // Lowers the correction's share around the folded faces and returns the vertices it lowered
+  // (moved_only: only faces with a vertex the last incremental blend moved are checked).
+  std::vector<int> unfold(bool moved_only);
+  // How far around a fold the share of the correction drops: kFoldReach coarse edge lengths at
+  // the first pass, twice that at the next ones. A narrow drop can fold its own rim: on a 30k
+  // head at chord 0.1, 0.15 / 0.3 edge lengths at every pass left 106 / 8 flips at lambda_d 2.9,
+  // 0.3 then 0.6 none; a reach of 1 put the anchors' 90th-percentile error at 55 % (20 % here).
+  // Doubling at every pass grew it to half the head by the fifth, and unfolding lost its
+  // locality (a 30k head at planarize 0.5 took five passes, the last ones a single triangle's).
+  static constexpr double kFoldReach = 0.3;
+  double fold_reach() const;  // this pass's
   // Unfold passes; with the Lanteri constraints on, each of the first two is followed by a
   // re-solve and a whole blend. cold (the first update, a one-shot result such as the CLI's): a
   // re-solve converges as fully as the first solve; interactive: it is capped like the update's
@@ -128,8 +142,9 @@ class Stylizer {
   // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
   // stopped it short.
   SolveReport solve_coarse(bool converge, bool interactive);
-  std::vector<double> unfold_scale_;  // per region, this update
-  std::vector<char> moved_;           // per vertex: redone by the last incremental blend
+  std::vector<float> share_;  // per vertex, the share of the correction applied this update
+  bool relieved_ = false;     // some share_ is under 1
+  std::vector<char> moved_;   // per vertex: redone by the last incremental blend
   // Warm starts: the last solution with the whole correction (where each update's solve starts
   // from) and the last one with the scaled correction (where its re-solve starts from). Starting
   // both from the last result had each update undo the last one's scaling, then redo it.
@@ -145,7 +160,7 @@ class Stylizer {
   std::unique_ptr<SmoothingField> smoothing_;
   std::unique_ptr<CoarseSolver> solver_;
   std::unique_ptr<AnchorCorrection> correction_;
-  std::vector<double> guard_;  // sliver_guard: how much of its anchor correction a region takes
+  std::unique_ptr<FoldRelief> relief_;
   std::map<std::string, Landmark> landmarks_;
   std::map<std::string, Landmark> measure_landmarks_;  // faces renumbered into F_
   std::map<std::string, Vec3> landmark_rest_;          // landmark positions on the input

@@ -88,7 +88,7 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
                           std::min(slivers[size_t(adj[p].i)], slivers[size_t(adj[p].j)]);
   region_planarity_.assign(size_t(K), 1.0);
   region_mu_.assign(size_t(K), 0.0);
-  correction_scale_.assign(size_t(K), 1.0);
+  correction_share_.assign(constraints_.size(), {1.0, 1.0});
   region_active_.assign(size_t(K), 0);
   std::vector<int> triangles(size_t(K), 0);
   for (int r : abs_.triangle_region) ++triangles[size_t(r)];
@@ -315,7 +315,6 @@ void CoarseSolver::build() {
     t.plane_centroid = &abs_.plane_centroid;
     t.fits = &fits_;
     t.fits_version = &fits_version_;
-    t.correction_scale = &correction_scale_;
     t.eps2 = eps2_;
     t.blend.point = blend.point;
     for (size_t i = 0; i < blend.regions.size(); ++i) {
@@ -328,13 +327,16 @@ void CoarseSolver::build() {
     }
     return t;
   };
-  for (const auto& c : constraints_) {
+  for (size_t k = 0; k < constraints_.size(); ++k) {
+    const LanteriConstraint& c = constraints_[k];
     std::map<int, int> local;
     std::vector<double*> blocks;
     LandmarkTransform ta = transform_for(c.a, local, blocks);
+    ta.correction_share = &correction_share_[k][0];
     LandmarkTransform tb;
     if (c.kind != LanteriKind::Absolute) {
       tb = transform_for(c.b, local, blocks);
+      tb.correction_share = &correction_share_[k][1];
       if ((c.a.point - c.b.point).norm() <= 0) continue;
     }
     if (blocks.empty()) continue;
@@ -388,11 +390,21 @@ void CoarseSolver::set_region_planarity(int region, double factor) {
   region_planarity_[size_t(region)] = factor;
 }
 
-void CoarseSolver::set_correction_scale(const std::vector<double>& scale) {
-  if (scale.size() != size_t(abs_.graph.region_count))
-    throw InputError("internal: one correction scale per region is needed");
-  if (scale != correction_scale_) ++fits_version_;
-  correction_scale_ = scale;
+bool CoarseSolver::set_correction_share(const std::vector<float>& per_vertex) {
+  auto at = [&](const LandmarkBlend& b) {
+    if (per_vertex.empty() || b.support.empty()) return 1.0;
+    double share = 0;
+    for (const auto& [v, w] : b.support) share += w * double(per_vertex.at(size_t(v)));
+    return share;
+  };
+  bool changed = false;
+  for (size_t k = 0; k < constraints_.size(); ++k) {
+    const std::array<double, 2> share{at(constraints_[k].a), at(constraints_[k].b)};
+    changed = changed || share != correction_share_[k];
+    correction_share_[k] = share;
+  }
+  if (changed) ++fits_version_;
+  return changed;
 }
 
 void CoarseSolver::set_planarization(const std::vector<double>& mu) {

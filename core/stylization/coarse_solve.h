@@ -5,6 +5,7 @@
 
 #include <ceres/ceres.h>
 
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -38,7 +39,7 @@ struct CoarseWeights {
 // the weight, while the paper's Figure 7 reads lambda_d = 1 as a pleasing amount and 2.3 as
 // "pushed too far": the curve makes 1 open adjacent planes by ~2 degrees on a head and 2.3 by
 // ~5-6 (measured by bench/bench_look.py), and stays finite up to the slider's end (3).
-constexpr double kDihedralGain = 3.4;
+constexpr double kDihedralGain = 3.25;
 constexpr double kDihedralLimit = 4.5;
 double dihedral_gain(double exaggeration);
 
@@ -92,9 +93,11 @@ class CoarseSolver {
   // Planarization mu_r of each region, which the Lanteri constraints see through T(p) (Eq. 3).
   void set_planarization(const std::vector<double>& mu);
   bool has_lanteri_constraints() const { return !constraints_.empty(); }
-  // The share of each region's anchor correction the transfer applies (Stylizer::unfold), which
-  // the Lanteri constraints see through T(p).
-  void set_correction_scale(const std::vector<double>& scale);
+  // The share of the anchor correction the transfer applies at each mesh vertex
+  // (Stylizer::unfold), which the Lanteri constraints see through T(p) at their landmarks
+  // (LandmarkBlend::support). Empty: all of it everywhere. Returns whether the share changed at
+  // a landmark (if not, the solution stays what it was).
+  bool set_correction_share(const std::vector<float>& per_vertex);
 
   // Solves the current weights from the last solution. Re-solves the rest state first when a
   // weight that shapes it changed. `converge`: to the tight tolerance of a solve from rest, as
@@ -165,7 +168,9 @@ class CoarseSolver {
   std::vector<double> region_planarity_;  // factor per region
   std::vector<char> region_active_;       // regions in the solve
   std::vector<double> region_mu_;         // planarization per region (Lanteri's T(p))
-  std::vector<double> correction_scale_;  // per region (Lanteri's T(p))
+  // Per constraint, the correction share at its landmarks a and b (Lanteri's T(p)); sized once,
+  // as the constraints' transforms point into it.
+  std::vector<std::array<double, 2>> correction_share_;
   bool rest_dirty_ = true;
   bool first_solve_ = true, cold_ = true;  // the next solve starts from rest
 

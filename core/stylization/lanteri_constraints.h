@@ -33,6 +33,10 @@ struct LandmarkBlend {
   std::vector<double> weights;  // skinning weights (sum to 1 over regions and outside)
   // Per region: the transfer's anchor-correction weights at the point (one per region anchor).
   std::vector<std::vector<double>> kappa;
+  // The mesh vertices the point sits on and their weights (its vertex, or its face's corners
+  // with its barycentric coordinates): where it reads per-vertex fields such as the share of
+  // the anchor correction the transfer applies.
+  std::vector<std::pair<int, double>> support;
 };
 
 // T(p) p for a landmark inside a residual: sum_r w_r (R(n0_r, n_r) (T^p_r p - c0_r) + c_r), where
@@ -53,8 +57,8 @@ struct LandmarkTransform {
   // Bumped by the solver whenever the fits or the planarization change; the point motions are
   // cached until then (they depend on nothing else). Null: recomputed at every evaluation.
   const int* fits_version = nullptr;
-  // Per region, the share of its anchor correction the transfer applies (null: all of it).
-  const std::vector<double>* correction_scale = nullptr;
+  // The share of the anchor correction the transfer applies at the point (null: all of it).
+  const double* correction_share = nullptr;
   double eps2 = 0;
 
   // Region i's PointMotion at this landmark (needs fits).
@@ -64,8 +68,8 @@ struct LandmarkTransform {
       for (size_t k = 0; k < shapes.size(); ++k) {
         const int r = blend.regions[k];
         std::vector<double> kappa = k < blend.kappa.size() ? blend.kappa[k] : std::vector<double>{};
-        if (correction_scale)
-          for (double& x : kappa) x *= (*correction_scale)[size_t(r)];
+        if (correction_share)
+          for (double& x : kappa) x *= *correction_share;
         motions_.push_back(point_motion((*fits)[size_t(r)], planarized(r), kappa));
       }
       cached_version_ = fits_version ? *fits_version : -1;

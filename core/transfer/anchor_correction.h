@@ -50,9 +50,12 @@ class AnchorCorrection {
   // region, four left dimples where the fifth anchor took over (the built-in bust's forehead
   // and cheeks in the main job's renders); five do not.
   static constexpr int kTerms = 5;
-  // The band stops where the widest level gives the region under 2 %: beyond, w_r C_r is below
-  // 2 % of the correction.
-  static constexpr float kBandWeight = 0.02f;
+  // The band stops where the widest level gives the region under 4 %: beyond, w_r C_r is below
+  // 4 % of the correction even at the widest smoothing. At 2 % the entries took 87 bytes per
+  // vertex on a 30k head (4.4 regions a vertex), at 4 % 75; the output's roughness (99.9th
+  // percentile of the displacement's cotangent Laplacian on the bust at `sculpted`, smoothing
+  // 1 and 3) and bench/bench_look.py's figures did not change.
+  static constexpr float kBandWeight = 0.04f;
   size_t bytes() const;
 
  private:

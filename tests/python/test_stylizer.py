@@ -214,13 +214,15 @@ def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
     s = lanteri.Stylizer(V, F, labels, lm)
     s.set_params(exaggeration=1.0, planarize=0.5)
     direct = np.array(s.update(), dtype=np.float64)
-    # The last drag frame is already close to it (0.19 % of the diagonal), and the finished drag
-    # ends where it does (0.06 %). The plain path ends 0.43 % away: its last step unfolds twice
-    # (a second fold appears after the first re-solve), theirs once, and each re-solve of the
-    # unfolding starts from the last one.
+    # The last drag frame is already close to it (0.42 % of the diagonal), and the finished drag
+    # and the plain path end where it does (0.014 and 0.034 %): a drag's finish converges as a
+    # solve from rest does, and the unfolding relieves a face by a share that grows continuously
+    # as it shrinks (Stylizer::kKeptArea), so paths that step differently relieve alike.
+    # (Relieving to 0.8 of the share at which a face unfolds, the finished drag ended 0.57 %
+    # away; scaling the folding regions' whole correction, the plain path 0.43 %.)
     assert np.abs(ends["drag"] - direct).max() < 5e-3 * diagonal
-    assert np.abs(ends[True] - direct).max() < 2e-3 * diagonal
-    assert np.abs(ends[False] - direct).max() < 6e-3 * diagonal
+    assert np.abs(ends[True] - direct).max() < 1e-3 * diagonal
+    assert np.abs(ends[False] - direct).max() < 1e-3 * diagonal
 
 
 def test_lanteri_constraints_see_planarization(head_scan):
@@ -458,17 +460,18 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     s = lanteri.Stylizer(V, F, labels, lm)
     s.set_params(exaggeration=2.3)
     P = s.update().astype(np.float64)
-    # The unfold passes take from a folding region only the share of its correction that unfolds
-    # it, so the output at the anchors still follows the coarse solution.
+    # The unfolding lowers the correction around the folding faces alone, so the output at the
+    # anchors follows the coarse solution (from the rest state, which the transfer maps from).
     anchors = np.asarray(s.abstraction.anchors)
-    coarse = np.asarray(s.anchors_current) - V[anchors]
+    coarse = np.asarray(s.anchors_current) - np.asarray(s.anchors_rest)
     moved = np.linalg.norm(coarse, axis=1)
     big = moved >= 0.1 * moved.max()
     error = np.linalg.norm(P[anchors] - V[anchors] - coarse, axis=1)[big] / moved[big]
-    # Regression figures on this head (seed 3): median 0.31, no well-shaped triangle flipped
-    # (this comment read 8, written before the skinning weights diffused in the scan's units: the
-    # blend's own folds where the triangles are small; README, "The look, measured").
-    assert np.median(error) < 0.4, np.median(error)
+    # Regression figures on this head (seed 3): median 0.02, 90th percentile 0.21 (0.21 / 0.48
+    # while a fold scaled its regions' whole correction, and the sliver guard scaled theirs); no
+    # well-shaped triangle flipped (README, "The look, measured").
+    assert np.median(error) < 0.1, np.median(error)
+    assert np.percentile(error, 90) < 0.35, np.percentile(error, 90)
     flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 2
 

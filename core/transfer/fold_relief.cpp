@@ -1,0 +1,117 @@
+#include "transfer/fold_relief.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace lanteri {
+
+namespace {
+constexpr int kBits = 21;  // per axis in a key
+constexpr int kCells = 1 << kBits;
+}  // namespace
+
+FoldRelief::FoldRelief(const Points& V, float cell) {
+  const int nV = int(V.rows());
+  if (nV == 0) return;
+  origin_ = V.colwise().minCoeff().transpose();
+  const float extent = (V.colwise().maxCoeff().transpose() - origin_).maxCoeff();
+  cell_ = std::max({cell, extent / float(kCells - 2), 1e-30f});
+  std::vector<uint64_t> key_of(static_cast<size_t>(nV));
+  for (int v = 0; v < nV; ++v) {
+    const Eigen::Vector3i c = cell_of(V.row(v).transpose());
+    key_of[size_t(v)] = key(c[0], c[1], c[2]);
+  }
+  vertices_.resize(size_t(nV));
+  std::iota(vertices_.begin(), vertices_.end(), 0u);
+  std::stable_sort(vertices_.begin(), vertices_.end(),
+                   [&](uint32_t a, uint32_t b) { return key_of[a] < key_of[b]; });
+  for (uint32_t i = 0; i < uint32_t(nV); ++i) {
+    const uint64_t k = key_of[vertices_[i]];
+    if (keys_.empty() || keys_.back() != k) {
+      keys_.push_back(k);
+      begin_.push_back(i);
+    }
+  }
+  begin_.push_back(uint32_t(nV));
+  keys_.shrink_to_fit();
+  begin_.shrink_to_fit();
+}
+
+uint64_t FoldRelief::key(int x, int y, int z) const {
+  return (uint64_t(x) << (2 * kBits)) | (uint64_t(y) << kBits) | uint64_t(z);
+}
+
+Eigen::Vector3i FoldRelief::cell_of(const Eigen::Vector3f& p) const {
+  Eigen::Vector3i c;
+  for (int k = 0; k < 3; ++k)
+    c[k] = std::clamp(int(std::floor((p[k] - origin_[k]) / cell_)), 0, kCells - 1);
+  return c;
+}
+
+std::vector<int> FoldRelief::relieve(const Points& V, const BlendWeights& weights,
+                                     const std::vector<Fold>& folds, float reach, float floor,
+                                     std::vector<float>& share) const {
+  constexpr int S = BlendWeights::kSlots;
+  if (!(reach > 0) || folds.empty()) return {};
+  // The occupied cells each fold's reach overlaps, grouped by cell: a vertex lies in one cell, so
+  // the cells are relieved in parallel, each vertex by its cell's folds in their order.
+  std::vector<std::pair<size_t, uint32_t>> touched;  // (cell, fold)
+  for (size_t fi = 0; fi < folds.size(); ++fi) {
+    const Fold& f = folds[fi];
+    const Eigen::Vector3f R = Eigen::Vector3f::Constant(f.radius + reach);
+    const Eigen::Vector3i lo = cell_of(f.centre - R), hi = cell_of(f.centre + R);
+    for (int x = lo[0]; x <= hi[0]; ++x)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int z = lo[2]; z <= hi[2]; ++z) {
+          const uint64_t k = key(x, y, z);
+          const auto it = std::lower_bound(keys_.begin(), keys_.end(), k);
+          if (it != keys_.end() && *it == k)
+            touched.push_back({size_t(it - keys_.begin()), uint32_t(fi)});
+        }
+  }
+  std::sort(touched.begin(), touched.end());
+  std::vector<size_t> group;  // where each cell's run in `touched` starts (+ the end)
+  for (size_t i = 0; i < touched.size(); ++i)
+    if (i == 0 || touched[i].first != touched[i - 1].first) group.push_back(i);
+  group.push_back(touched.size());
+  const int groups = int(group.size()) - 1;
+  std::vector<std::vector<int>> changed(static_cast<size_t>(groups));
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int g = 0; g < groups; ++g) {
+    const size_t c = touched[group[size_t(g)]].first;
+    for (uint32_t i = begin_[c]; i < begin_[c + 1]; ++i) {
+      const int v = int(vertices_[i]);
+      if (share[size_t(v)] == 0.0f) continue;
+      const Eigen::Vector3f x = V.row(v).transpose();
+      const uint16_t* region = weights.region.data() + size_t(v) * S;
+      const uint16_t* weight = weights.weight.data() + size_t(v) * S;
+      float factor = 1.0f;
+      for (size_t t = group[size_t(g)]; t < group[size_t(g) + 1]; ++t) {
+        const Fold& f = folds[touched[t].second];
+        const float d = (x - f.centre).norm() - f.radius;
+        if (d >= reach) continue;
+        bool blends = false;
+        for (int s = 0; s < S && !blends; ++s)
+          blends = weight[s] > 0 &&
+                   std::find(f.regions.begin(), f.regions.end(), region[s]) != f.regions.end();
+        if (!blends) continue;
+        const float u = std::max(d, 0.0f) / reach, h = (1 - u * u) * (1 - u * u);
+        factor *= 1.0f - (1.0f - f.share) * h;
+      }
+      if (factor >= 1.0f) continue;
+      const float lowered = share[size_t(v)] * factor;
+      share[size_t(v)] = lowered < floor ? 0.0f : lowered;
+      changed[size_t(g)].push_back(v);
+    }
+  }
+  std::vector<int> out;
+  for (const auto& c : changed) out.insert(out.end(), c.begin(), c.end());
+  return out;
+}
+
+size_t FoldRelief::bytes() const {
+  return keys_.size() * 8 + begin_.size() * 4 + vertices_.size() * 4;
+}
+
+}  // namespace lanteri

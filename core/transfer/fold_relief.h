@@ -1,0 +1,54 @@
+// Where the anchor correction folds a triangle over, the transfer takes less of it there
+// (transfer, after the anchor correction). The correction follows the coarse anchors where they
+// bend a region; where anchors crowd (an eyelid, a nostril) it can fold a few dense triangles.
+// Each folding triangle's output is linear in the share of the correction it gets, so the share
+// at which it keeps enough of its area is known (Stylizer::unfolding_share). The share is lowered
+// around the fold alone, fading back to the whole correction within a reach of it (a fraction of
+// the coarse edge length), so the anchors away from it still land where the coarse solve puts
+// them. Scaling the folding regions' whole correction instead (as before) left the output 20 % off
+// the anchors' motion at the median border anchor of a 30k head; 3 % with no scaling at all.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "transfer/skinning_pyramid.h"
+
+namespace lanteri {
+
+struct Fold {
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // the folding triangle's centroid
+  float radius = 0;               // its corners' largest distance from the centre
+  float share = 1;                // the share of its corners' present correction it keeps
+  std::vector<uint16_t> regions;  // its corners' blend regions
+};
+
+class FoldRelief {
+ public:
+  using Points = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  // A grid of the vertices V in cells of `cell` (the first pass's reach): a relief reads only the
+  // cells around its folds.
+  FoldRelief(const Points& V, float cell);
+
+  // Multiplies share[v] by 1 - (1 - fold.share) h(d / reach) for each fold whose regions v blends
+  // and within reach of it (d: v's distance past the fold's radius; h(u) = (1 - u^2)^2, so the
+  // fold's own corners get fold.share and the share is smooth at the reach). A vertex that blends
+  // none of the fold's regions (across a gap: the lips) keeps its share. A share under `floor`
+  // becomes 0. Returns the vertices whose share changed (each once, grouped by cell).
+  std::vector<int> relieve(const Points& V, const BlendWeights& weights,
+                           const std::vector<Fold>& folds, float reach, float floor,
+                           std::vector<float>& share) const;
+  size_t bytes() const;
+
+ private:
+  uint64_t key(int x, int y, int z) const;
+  Eigen::Vector3i cell_of(const Eigen::Vector3f& p) const;
+  float cell_ = 1;
+  Eigen::Vector3f origin_ = Eigen::Vector3f::Zero();
+  std::vector<uint64_t> keys_;      // occupied cells, sorted
+  std::vector<uint32_t> begin_;     // per occupied cell, its first entry in vertices_ (+ the end)
+  std::vector<uint32_t> vertices_;  // vertex ids by cell
+};
+
+}  // namespace lanteri

@@ -1,0 +1,118 @@
+// transfer/fold_relief.h: the share of the anchor correction drops around a fold, and only there.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "test_meshes.h"
+#include "transfer/fold_relief.h"
+
+namespace lanteri {
+namespace {
+
+using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+constexpr int kN = 20;  // grid(20): 21 x 21 vertices 1 apart
+
+// Each vertex of the left half (x < 10) blends region 0 alone, of the right half region 1.
+BlendWeights halves(const MatrixX3f& V) {
+  BlendWeights w;
+  w.region.assign(size_t(V.rows()) * BlendWeights::kSlots, 0);
+  w.weight.assign(size_t(V.rows()) * BlendWeights::kSlots, 0);
+  for (int v = 0; v < int(V.rows()); ++v) {
+    w.region[size_t(v) * BlendWeights::kSlots] = V(v, 0) < 10 ? 0 : 1;
+    w.weight[size_t(v) * BlendWeights::kSlots] = 65535;
+  }
+  return w;
+}
+
+// A fold on the face (i, j)-(i+1, j)-(i+1, j+1) of the grid, of regions `regions`.
+Fold fold_at(const MatrixX3f& V, int i, int j, float share, std::vector<uint16_t> regions) {
+  const int a = test::grid_vertex(kN, i, j), b = test::grid_vertex(kN, i + 1, j),
+            c = test::grid_vertex(kN, i + 1, j + 1);
+  Fold f;
+  f.centre = (V.row(a) + V.row(b) + V.row(c)).transpose() / 3.0f;
+  for (int v : {a, b, c}) f.radius = std::max(f.radius, (V.row(v).transpose() - f.centre).norm());
+  f.share = share;
+  f.regions = std::move(regions);
+  return f;
+}
+
+TEST(FoldRelief, TheFoldKeepsItsShareAndTheShareComesBackWithinTheReach) {
+  const MatrixX3f V = test::grid(kN).V.cast<float>();
+  const BlendWeights w = halves(V);
+  const Fold fold = fold_at(V, 4, 10, 0.4f, {0});
+  const float reach = 3.0f;
+  // The grid's cells only sort the vertices: any size finds the same ones.
+  for (float cell : {0.7f, 50.0f}) {
+    std::vector<float> other(size_t(V.rows()), 1.0f);
+    const FoldRelief coarse(V, cell);
+    std::vector<int> got = coarse.relieve(V, w, {fold}, reach, 0.05f, other);
+    std::vector<float> share(size_t(V.rows()), 1.0f);
+    std::vector<int> want = FoldRelief(V, reach).relieve(V, w, {fold}, reach, 0.05f, share);
+    std::sort(got.begin(), got.end());
+    std::sort(want.begin(), want.end());
+    EXPECT_EQ(got, want);
+    EXPECT_EQ(other, share) << "cells of " << cell;
+  }
+  std::vector<float> share(size_t(V.rows()), 1.0f);
+  std::vector<int> changed = FoldRelief(V, reach).relieve(V, w, {fold}, reach, 0.05f, share);
+  std::sort(changed.begin(), changed.end());
+  for (int v :
+       {test::grid_vertex(kN, 4, 10), test::grid_vertex(kN, 5, 10), test::grid_vertex(kN, 5, 11)})
+    EXPECT_FLOAT_EQ(share[size_t(v)], 0.4f) << "corner " << v;
+  std::vector<int> expected;
+  for (int v = 0; v < int(V.rows()); ++v) {
+    const float d = (V.row(v).transpose() - fold.centre).norm() - fold.radius;
+    SCOPED_TRACE("vertex " + std::to_string(v) + " at " + std::to_string(d) + " past the fold");
+    if (d >= reach) {
+      EXPECT_EQ(share[size_t(v)], 1.0f);
+      continue;
+    }
+    EXPECT_GE(share[size_t(v)], 0.4f - 1e-6f);
+    // (1 - u^2)^2, u = d / reach: smooth, and back to 1 at the reach.
+    const float u = std::max(d, 0.0f) / reach;
+    EXPECT_NEAR(share[size_t(v)], 1.0f - 0.6f * (1 - u * u) * (1 - u * u), 1e-5f);
+    if (share[size_t(v)] < 1.0f) expected.push_back(v);
+  }
+  EXPECT_EQ(changed, expected);
+  EXPECT_GT(changed.size(), 20u);  // the relief spreads past the fold's own corners
+}
+
+TEST(FoldRelief, OnlyTheVerticesThatBlendTheFoldsRegionsTakeLess) {
+  // A fold of region 0 at the halves' border: within the reach, the right half (region 1 alone,
+  // like the far side of a gap between the lips) keeps all of its correction.
+  const MatrixX3f V = test::grid(kN).V.cast<float>();
+  const BlendWeights w = halves(V);
+  std::vector<float> share(size_t(V.rows()), 1.0f);
+  FoldRelief(V, 4.0f).relieve(V, w, {fold_at(V, 8, 10, 0.5f, {0})}, 4.0f, 0.05f, share);
+  int lowered = 0;
+  for (int v = 0; v < int(V.rows()); ++v) {
+    if (V(v, 0) >= 10) EXPECT_EQ(share[size_t(v)], 1.0f) << "vertex " << v;
+    lowered += share[size_t(v)] < 1.0f;
+  }
+  EXPECT_GT(lowered, 10);
+}
+
+TEST(FoldRelief, FoldsMultiplyAndASmallShareBecomesNone) {
+  const MatrixX3f V = test::grid(kN).V.cast<float>();
+  const BlendWeights w = halves(V);
+  const FoldRelief relief(V, 2.0f);
+  std::vector<float> share(size_t(V.rows()), 1.0f);
+  const int corner = test::grid_vertex(kN, 4, 4);
+  relief.relieve(V, w, {fold_at(V, 4, 4, 0.5f, {0})}, 2.0f, 0.05f, share);
+  EXPECT_FLOAT_EQ(share[size_t(corner)], 0.5f);
+  // A second pass over the same face (its share now halved): the shares multiply.
+  relief.relieve(V, w, {fold_at(V, 4, 4, 0.5f, {0})}, 2.0f, 0.05f, share);
+  EXPECT_FLOAT_EQ(share[size_t(corner)], 0.25f);
+  // Under the floor: nothing of the correction is left.
+  relief.relieve(V, w, {fold_at(V, 4, 4, 0.1f, {0})}, 2.0f, 0.05f, share);
+  EXPECT_EQ(share[size_t(corner)], 0.0f);
+  // No folds, or no reach: nothing changes.
+  const std::vector<float> before = share;
+  EXPECT_TRUE(relief.relieve(V, w, {}, 2.0f, 0.05f, share).empty());
+  EXPECT_TRUE(relief.relieve(V, w, {fold_at(V, 10, 10, 0.5f, {0, 1})}, 0.0f, 0.05f, share).empty());
+  EXPECT_EQ(share, before);
+}
+
+}  // namespace
+}  // namespace lanteri
