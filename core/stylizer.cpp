@@ -223,6 +223,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   transforms_.assign(size_t(K) + 1, Affine{});
   residuals_.resize(size_t(K));
   share_.assign(size_t(V.rows()), 1.0f);
+  region_scale_.assign(size_t(K), 1.0);
   for (int r = 0; r < K; ++r)
     residuals_[size_t(r)].setZero(Eigen::Index(abstraction_->region_anchors[size_t(r)].size()), 3);
   out_.resize(V.rows(), 3);
@@ -457,8 +458,8 @@ Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
     // so the weights sum to 1 within 1e-16 and lambda_d = 0 gives the scan back bit for bit.
     const double w = double(q[s]) / SparseWeights::kScale;
     y += w * transforms_[size_t(r)](x);
-    if (corrected && r < K && share > 0)
-      correction_->add(v, r, residuals_[size_t(r)].data(), w * share, y);
+    if (corrected && r < K && share > 0 && region_scale_[size_t(r)] > 0)
+      correction_->add(v, r, residuals_[size_t(r)].data(), w * share * region_scale_[size_t(r)], y);
   }
   return y;
 }
@@ -544,7 +545,32 @@ std::vector<int> Stylizer::unfold(bool moved_only) {
     folds.push_back(std::move(fold));
   }
   relieved_ = true;
-  return relief_->relieve(V_, blend_weights_, folds, float(fold_reach()), float(kFloor), share_);
+  if (timings_.unfold_passes < kLocalPasses)
+    return relief_->relieve(V_, blend_weights_, folds, float(fold_reach()), float(kFloor), share_);
+  return relieve_regions(folds, kFloor);
+}
+
+std::vector<int> Stylizer::relieve_regions(const std::vector<Fold>& folds, double floor) {
+  // Each fold's regions take the fold's share of their whole correction (the least of their
+  // folds'), and every vertex that blends one of them is redone.
+  const int K = abstraction_->graph.region_count;
+  std::vector<double> least(size_t(K), 1.0);
+  for (const Fold& f : folds)
+    for (uint16_t r : f.regions) least[r] = std::min(least[r], double(f.share));
+  std::vector<char> hit(size_t(K), 0);
+  for (int r = 0; r < K; ++r) {
+    if (least[size_t(r)] >= 1.0 || region_scale_[size_t(r)] == 0.0) continue;
+    const double scaled = region_scale_[size_t(r)] * least[size_t(r)];
+    region_scale_[size_t(r)] = scaled < floor ? 0.0 : scaled;
+    hit[size_t(r)] = 1;
+  }
+  std::vector<int> moved;
+  for (int v = 0; v < int(V_.rows()); ++v) {
+    bool any = false;
+    for_each_blend_region(blend_weights_, v, K, [&](int r) { any = any || hit[size_t(r)]; });
+    if (any) moved.push_back(v);
+  }
+  return moved;
 }
 
 double Stylizer::fold_reach() const {
@@ -554,22 +580,27 @@ double Stylizer::fold_reach() const {
 void Stylizer::settle_correction(bool cold, bool interactive) {
   // Lower the correction around the folds until nothing folds (at most kPasses passes; the last
   // is not checked again). The Lanteri constraints see the correction at their landmarks, so
-  // with them on, each of the first kSolves passes that lowers it there is followed by a warm
-  // re-solve and a whole blend, which the next check then reads. Other passes redo only the
-  // vertices whose share they lowered, and their check only the faces those moved; after kSolves
-  // re-solves the constraints stay solved with the shares of the last. (Most reliefs stay clear
-  // of the landmarks: on the 375k head an update re-solved once per update when a fold scaled
-  // its regions' whole correction.)
+  // with them on, each of the first kSolves local passes that lowers it there, and of the first
+  // kSolves regional ones, is followed by a warm re-solve and a whole blend, which the next
+  // check then reads. Other passes redo only the vertices whose share they lowered, and their
+  // check only the faces those moved, and leave the constraints solved with the shares of the
+  // last re-solve. A drag's frame re-solves kSolves times at most. (Most reliefs stay clear of the
+  // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
+  // regions' whole correction.)
   constexpr int kPasses = 6, kSolves = 2;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
-  int solves = 0;
+  int solves = 0, local_solves = 0;
   bool moved_only = false;
   while (timings_.unfold_passes < kPasses) {
     const std::vector<int> moved = unfold(moved_only);
     if (moved.empty()) break;
     ++timings_.unfold_passes;
     // A relief that leaves the landmarks' shares as they were leaves the solve as it was.
-    if (resolve && solves < kSolves && solver_->set_correction_share(share_)) {
+    const bool local = timings_.unfold_passes <= kLocalPasses;  // the pass just made
+    // A drag's frame re-solves at most kSolves times in all (its finish redoes them).
+    if (resolve && (local || interactive ? solves : solves - local_solves) < kSolves &&
+        solver_->set_correction_share(share_, region_scale_)) {
+      local_solves += local;
       if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
       const int iterations = last_solved_ ? last_solve_.iterations : 0;
       last_solve_ = solve_coarse(cold, interactive);
@@ -610,7 +641,8 @@ const MatrixX3f& Stylizer::update(bool interactive) {
   if (solve_dirty_ && relieved_) {
     // A new solve starts from the whole correction; unfold() lowers it where it folds.
     std::fill(share_.begin(), share_.end(), 1.0f);
-    solver_->set_correction_share({});
+    std::fill(region_scale_.begin(), region_scale_.end(), 1.0);
+    solver_->set_correction_share({}, region_scale_);
     relieved_ = false;
   }
   // The first solve (a one-shot result, the CLI's) and a drag's finish converge fully.

@@ -133,6 +133,12 @@ class Stylizer {
   // Doubling at every pass grew it to half the head by the fifth, and unfolding lost its
   // locality (a 30k head at planarize 0.5 took five passes, the last ones a single triangle's).
   static constexpr double kFoldReach = 0.3;
+  // Passes after the first kLocalPasses scale the folds' regions' whole correction instead: on
+  // the 375k head at lambda_d 2.9 (ears, eyelids) local reliefs kept finding new folds at their
+  // rims (692, 273, 51, 54, 44, 24 over six passes, 5 flipped faces left), where a region's
+  // correction scaled as a whole leaves none.
+  static constexpr int kLocalPasses = 3;
+  std::vector<int> relieve_regions(const std::vector<Fold>& folds, double floor);
   double fold_reach() const;  // this pass's
   // Unfold passes; with the Lanteri constraints on, each of the first two is followed by a
   // re-solve and a whole blend. cold (the first update, a one-shot result such as the CLI's): a
@@ -142,9 +148,10 @@ class Stylizer {
   // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
   // stopped it short.
   SolveReport solve_coarse(bool converge, bool interactive);
-  std::vector<float> share_;  // per vertex, the share of the correction applied this update
-  bool relieved_ = false;     // some share_ is under 1
-  std::vector<char> moved_;   // per vertex: redone by the last incremental blend
+  std::vector<float> share_;          // per vertex, the share of the correction applied this update
+  std::vector<double> region_scale_;  // per region, the share of its whole correction
+  bool relieved_ = false;             // some share_ or region_scale_ is under 1
+  std::vector<char> moved_;           // per vertex: redone by the last incremental blend
   // Warm starts: the last solution with the whole correction (where each update's solve starts
   // from) and the last one with the scaled correction (where its re-solve starts from). Starting
   // both from the last result had each update undo the last one's scaling, then redo it.

@@ -91,13 +91,14 @@ std::vector<int> FoldRelief::relieve(const Points& V, const BlendWeights& weight
         const Fold& f = folds[touched[t].second];
         const float d = (x - f.centre).norm() - f.radius;
         if (d >= reach) continue;
-        bool blends = false;
-        for (int s = 0; s < S && !blends; ++s)
-          blends = weight[s] > 0 &&
-                   std::find(f.regions.begin(), f.regions.end(), region[s]) != f.regions.end();
-        if (!blends) continue;
+        float omega = 0;  // v's blend weight of the fold's regions
+        for (int s = 0; s < S; ++s)
+          if (std::find(f.regions.begin(), f.regions.end(), region[s]) != f.regions.end())
+            omega += float(weight[s]);
+        if (omega == 0) continue;
+        omega = std::min(1.0f, omega / float(SparseWeights::kScale));
         const float u = std::max(d, 0.0f) / reach, h = (1 - u * u) * (1 - u * u);
-        factor *= 1.0f - (1.0f - f.share) * h;
+        factor *= 1.0f - (1.0f - f.share) * h * omega;
       }
       if (factor >= 1.0f) continue;
       const float lowered = share[size_t(v)] * factor;

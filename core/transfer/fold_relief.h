@@ -31,11 +31,13 @@ class FoldRelief {
   // cells around its folds.
   FoldRelief(const Points& V, float cell);
 
-  // Multiplies share[v] by 1 - (1 - fold.share) h(d / reach) for each fold whose regions v blends
-  // and within reach of it (d: v's distance past the fold's radius; h(u) = (1 - u^2)^2, so the
-  // fold's own corners get fold.share and the share is smooth at the reach). A vertex that blends
-  // none of the fold's regions (across a gap: the lips) keeps its share. A share under `floor`
-  // becomes 0. Returns the vertices whose share changed (each once, grouped by cell).
+  // Multiplies share[v] by 1 - (1 - fold.share) h(d / reach) w for each fold within reach of v
+  // (d: v's distance past the fold's radius; h(u) = (1 - u^2)^2; w: v's blend weight of the
+  // fold's regions). The fold's own corners blend only its regions, so they get fold.share; the
+  // share is smooth at the reach and where the fold's regions' weights fade out, and a vertex
+  // that blends none of them (across a gap: the lips) keeps its share. (Lowering every vertex
+  // that blends them at all by the full h made a step where a region's blend weight ends.) A
+  // share under `floor` becomes 0. Returns the vertices whose share changed (each once, grouped by cell).
   std::vector<int> relieve(const Points& V, const BlendWeights& weights,
                            const std::vector<Fold>& folds, float reach, float floor,
                            std::vector<float>& share) const;

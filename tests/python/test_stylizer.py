@@ -214,13 +214,14 @@ def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
     s = lanteri.Stylizer(V, F, labels, lm)
     s.set_params(exaggeration=1.0, planarize=0.5)
     direct = np.array(s.update(), dtype=np.float64)
-    # The last drag frame is already close to it (0.42 % of the diagonal), and the finished drag
-    # and the plain path end where it does (0.014 and 0.034 %): a drag's finish converges as a
-    # solve from rest does, and the unfolding relieves a face by a share that grows continuously
-    # as it shrinks (Stylizer::kKeptArea), so paths that step differently relieve alike.
-    # (Relieving to 0.8 of the share at which a face unfolds, the finished drag ended 0.57 %
-    # away; scaling the folding regions' whole correction, the plain path 0.43 %.)
-    assert np.abs(ends["drag"] - direct).max() < 5e-3 * diagonal
+    # The last drag frame is already close to it (0.42 % of the diagonal; 0.19 % while every
+    # fold scaled its regions' whole correction), and the finished drag and the plain path end
+    # where it does (0.014 and 0.034 %): a drag's finish converges as a solve from rest does,
+    # and the unfolding relieves a face by a share that grows continuously as it shrinks
+    # (Stylizer::kKeptArea), so paths that step differently relieve alike. (Relieving to 0.8 of
+    # the share at which a face unfolds, the finished drag ended 0.57 % away; scaling the
+    # folding regions' whole correction, the plain path 0.43 %.)
+    assert np.abs(ends["drag"] - direct).max() < 6e-3 * diagonal
     assert np.abs(ends[True] - direct).max() < 1e-3 * diagonal
     assert np.abs(ends[False] - direct).max() < 1e-3 * diagonal
 

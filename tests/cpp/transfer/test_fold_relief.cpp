@@ -93,6 +93,35 @@ TEST(FoldRelief, OnlyTheVerticesThatBlendTheFoldsRegionsTakeLess) {
   EXPECT_GT(lowered, 10);
 }
 
+TEST(FoldRelief, TheShareFadesWithTheFoldsRegionsBlendWeight) {
+  // Region 0's weight falls from 1 at x = 8 to 0 at x = 12, region 1 takes the rest: a fold of
+  // region 0 lowers each vertex by that weight, so the share meets 1 where region 0 ends, with no
+  // step (lowering every vertex that blends region 0 at all by the full amount made one there).
+  const MatrixX3f V = test::grid(kN).V.cast<float>();
+  BlendWeights w = halves(V);
+  for (int v = 0; v < int(V.rows()); ++v) {
+    const float w0 = std::clamp((12.0f - V(v, 0)) / 4.0f, 0.0f, 1.0f);
+    const size_t at = size_t(v) * BlendWeights::kSlots;
+    w.region[at] = 0, w.weight[at] = uint16_t(std::lround(w0 * 65535));
+    w.region[at + 1] = 1, w.weight[at + 1] = uint16_t(65535 - w.weight[at]);
+  }
+  const Fold fold = fold_at(V, 8, 10, 0.3f, {0});
+  const float reach = 8.0f;
+  std::vector<float> share(size_t(V.rows()), 1.0f);
+  FoldRelief(V, reach).relieve(V, w, {fold}, reach, 0.05f, share);
+  for (int i = 0; i <= kN; ++i) {
+    const int v = test::grid_vertex(kN, i, 10);
+    const float d = std::max((V.row(v).transpose() - fold.centre).norm() - fold.radius, 0.0f);
+    const float u = d / reach, h = (1 - u * u) * (1 - u * u);
+    const float w0 = std::clamp((12.0f - float(i)) / 4.0f, 0.0f, 1.0f);
+    EXPECT_NEAR(share[size_t(v)], 1.0f - 0.7f * h * w0, 1e-4f) << "x = " << i;
+    if (i > 0)
+      EXPECT_LT(std::abs(share[size_t(v)] - share[size_t(test::grid_vertex(kN, i - 1, 10))]), 0.2f)
+          << "a step at x = " << i;
+    if (i >= 12) EXPECT_EQ(share[size_t(v)], 1.0f) << "x = " << i;
+  }
+}
+
 TEST(FoldRelief, FoldsMultiplyAndASmallShareBecomesNone) {
   const MatrixX3f V = test::grid(kN).V.cast<float>();
   const BlendWeights w = halves(V);
