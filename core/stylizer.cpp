@@ -580,14 +580,14 @@ double Stylizer::fold_reach() const {
 void Stylizer::settle_correction(bool cold, bool interactive) {
   // Lower the correction around the folds until nothing folds (at most kPasses passes; the last
   // is not checked again). The Lanteri constraints see the correction at their landmarks, so
-  // with them on, each of the first kSolves local passes that lowers it there, and of the first
-  // kSolves regional ones, is followed by a warm re-solve and a whole blend, which the next
+  // with them on, each of the first kSolves local passes that lowers it there, and the first
+  // regional one, is followed by a warm re-solve and a whole blend, which the next
   // check then reads. Other passes redo only the vertices whose share they lowered, and their
   // check only the faces those moved, and leave the constraints solved with the shares of the
   // last re-solve. A drag's frame re-solves kSolves times at most. (Most reliefs stay clear of the
   // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
   // regions' whole correction.)
-  constexpr int kPasses = 6, kSolves = 2;
+  constexpr int kPasses = 6, kSolves = 2, kRegionalSolves = 1;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
   int solves = 0, local_solves = 0;
   bool moved_only = false;
@@ -598,7 +598,8 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
     // A relief that leaves the landmarks' shares as they were leaves the solve as it was.
     const bool local = timings_.unfold_passes <= kLocalPasses;  // the pass just made
     // A drag's frame re-solves at most kSolves times in all (its finish redoes them).
-    if (resolve && (local || interactive ? solves : solves - local_solves) < kSolves &&
+    if (resolve &&
+        (local || interactive ? solves < kSolves : solves - local_solves < kRegionalSolves) &&
         solver_->set_correction_share(share_, region_scale_)) {
       local_solves += local;
       if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);

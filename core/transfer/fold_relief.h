@@ -6,7 +6,9 @@
 // around the fold alone, fading back to the whole correction within a reach of it (a fraction of
 // the coarse edge length), so the anchors away from it still land where the coarse solve puts
 // them. Scaling the folding regions' whole correction instead (as before) left the output 20 % off
-// the anchors' motion at the median border anchor of a 30k head; 3 % with no scaling at all.
+// the anchors' motion at the median border anchor of a 30k head; 3 % with no scaling at all. (The
+// Stylizer still falls back on that after a few local passes, where reliefs keep finding new
+// folds at their rims: Stylizer::kLocalPasses.)
 #pragma once
 
 #include <Eigen/Core>
@@ -37,7 +39,8 @@ class FoldRelief {
   // share is smooth at the reach and where the fold's regions' weights fade out, and a vertex
   // that blends none of them (across a gap: the lips) keeps its share. (Lowering every vertex
   // that blends them at all by the full h made a step where a region's blend weight ends.) A
-  // share under `floor` becomes 0. Returns the vertices whose share changed (each once, grouped by cell).
+  // share under `floor` becomes 0. Returns the vertices whose share changed (each once, grouped by
+  // cell).
   std::vector<int> relieve(const Points& V, const BlendWeights& weights,
                            const std::vector<Fold>& folds, float reach, float floor,
                            std::vector<float>& share) const;
