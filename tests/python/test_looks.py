@@ -329,3 +329,34 @@ def test_the_cli_carries_plane_names_from_segment_to_stylize(tmp_path):
     V, _, _ = lanteri.builtin_head(5)
     moved = np.linalg.norm(outputs["named"] - outputs["unnamed"], axis=1).max()
     assert moved > 1e-3 * np.linalg.norm(V.max(axis=0) - V.min(axis=0))
+
+
+def test_a_plane_in_two_patches_takes_its_named_look_in_both():
+    """A plane the Stylizer splits into two connected patches keeps its name on both, and a look
+    that names it reaches both: here the two brows share one label, `brow_l`, and a look that
+    flattens `brow_l` flattens both patches and no other plane."""
+    V, F, _ = lanteri.builtin_head(5)
+    fit = lanteri.fit_template(V, F)
+    names = list(fit.region_names)
+    labels = np.asarray(fit.labels).copy()
+    labels[labels == names.index("brow_r")] = names.index("brow_l")
+    s = lanteri.Stylizer(V, F, labels, region_names=names)
+    per_region = list(s.region_names)
+    brows = [r for r, name in enumerate(per_region) if name == "brow_l"]
+    assert len(brows) == 2 and "brow_r" not in per_region
+    look = {"exaggeration": 0.0, "smoothing": 0.0,
+            "regions": [{"region": "brow_l", "planarize": 1.0}]}
+    assert s.apply_look(look) == 0
+    P = np.asarray(s.update(), dtype=np.float64)
+    region_of_face = np.asarray(s.abstraction.labels)
+
+    def off_plane(X, r):  # RMS distance of the region's inner vertices to their best-fit plane
+        inside = np.setdiff1d(np.unique(F[region_of_face == r]), F[region_of_face != r])
+        points = X[inside] - X[inside].mean(axis=0)
+        return float(np.linalg.svd(points, compute_uv=False)[-1] / np.sqrt(len(points)))
+
+    for r in brows:
+        assert off_plane(P, r) < 0.05 * off_plane(V, r), (r, off_plane(P, r), off_plane(V, r))
+    for other in ("forehead", "glabella", "upper_eye_socket_l", "upper_eye_socket_r"):
+        r = per_region.index(other)
+        assert off_plane(P, r) > 0.9 * off_plane(V, r), other
