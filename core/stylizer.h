@@ -111,7 +111,8 @@ class Stylizer {
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
   void blend(const std::vector<int>* only = nullptr);  // only: these vertices
-  // v's output: the blend of T_r plus (if corrected) the anchor correction times share_[v].
+  // v's output: the blend of T_r plus (if corrected) the anchor correction, times share_[v] and
+  // each region's region_scale_.
   Eigen::Vector3d blended(int v, bool corrected = true) const;
   // The share of its current correction at which faces_[f] keeps kKeptArea of its area (of the
   // rest's, or of what the blend of the region transforms alone leaves it where that is less): 1
@@ -140,10 +141,11 @@ class Stylizer {
   static constexpr int kLocalPasses = 3;
   std::vector<int> relieve_regions(const std::vector<Fold>& folds, double floor);
   double fold_reach() const;  // this pass's
-  // Unfold passes; with the Lanteri constraints on, each of the first two is followed by a
-  // re-solve and a whole blend. cold (the first update, a one-shot result such as the CLI's): a
-  // re-solve converges as fully as the first solve; interactive: it is capped like the update's
-  // own solve.
+  // Unfold passes; with the Lanteri constraints on, a pass that changes the correction at a
+  // landmark is followed by a re-solve and a whole blend (at most two local passes and one
+  // regional; two in all in a drag's frame). cold (the first update, a one-shot result such as
+  // the CLI's, and a drag's finish): a re-solve converges as fully as the first solve;
+  // interactive: it is capped like the update's own solve.
   void settle_correction(bool cold, bool interactive);
   // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
   // stopped it short.

@@ -44,12 +44,14 @@ uint64_t FoldRelief::key(int x, int y, int z) const {
 
 Eigen::Vector3i FoldRelief::cell_of(const Eigen::Vector3f& p) const {
   Eigen::Vector3i c;
-  for (int k = 0; k < 3; ++k)
-    c[k] = std::clamp(int(std::floor((p[k] - origin_[k]) / cell_)), 0, kCells - 1);
+  for (int k = 0; k < 3; ++k) {  // clamped as a float: no int overflow far off, nor from NaN
+    const float x = std::floor((p[k] - origin_[k]) / cell_);
+    c[k] = x >= 0 ? int(std::min(x, float(kCells - 1))) : 0;
+  }
   return c;
 }
 
-std::vector<int> FoldRelief::relieve(const Points& V, const BlendWeights& weights,
+std::vector<int> FoldRelief::relieve(const Points& V, const BlendWeights& weights, int regions,
                                      const std::vector<Fold>& folds, float reach, float floor,
                                      std::vector<float>& share) const {
   constexpr int S = BlendWeights::kSlots;
@@ -91,12 +93,15 @@ std::vector<int> FoldRelief::relieve(const Points& V, const BlendWeights& weight
         const Fold& f = folds[touched[t].second];
         const float d = (x - f.centre).norm() - f.radius;
         if (d >= reach) continue;
-        float omega = 0;  // v's blend weight of the fold's regions
-        for (int s = 0; s < S; ++s)
+        float omega = 0, inside = 0;  // v's blend weight of the fold's regions, of any region
+        for (int s = 0; s < S; ++s) {
+          if (region[s] >= regions) continue;
+          inside += float(weight[s]);
           if (std::find(f.regions.begin(), f.regions.end(), region[s]) != f.regions.end())
             omega += float(weight[s]);
+        }
         if (omega == 0) continue;
-        omega = std::min(1.0f, omega / float(SparseWeights::kScale));
+        omega = std::min(1.0f, omega / inside);
         const float u = std::max(d, 0.0f) / reach, h = (1 - u * u) * (1 - u * u);
         factor *= 1.0f - (1.0f - f.share) * h * omega;
       }

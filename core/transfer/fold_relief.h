@@ -41,7 +41,9 @@ class FoldRelief {
   // that blends them at all by the full h made a step where a region's blend weight ends.) A
   // share under `floor` becomes 0. Returns the vertices whose share changed (each once, grouped by
   // cell).
-  std::vector<int> relieve(const Points& V, const BlendWeights& weights,
+  // Slots of region `regions` and above are outside every region (no correction): w is over
+  // the vertex's weight inside them.
+  std::vector<int> relieve(const Points& V, const BlendWeights& weights, int regions,
                            const std::vector<Fold>& folds, float reach, float floor,
                            std::vector<float>& share) const;
   size_t bytes() const;

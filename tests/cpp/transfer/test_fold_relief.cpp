@@ -46,16 +46,16 @@ TEST(FoldRelief, TheFoldKeepsItsShareAndTheShareComesBackWithinTheReach) {
   for (float cell : {0.7f, 50.0f}) {
     std::vector<float> other(size_t(V.rows()), 1.0f);
     const FoldRelief coarse(V, cell);
-    std::vector<int> got = coarse.relieve(V, w, {fold}, reach, 0.05f, other);
+    std::vector<int> got = coarse.relieve(V, w, 2, {fold}, reach, 0.05f, other);
     std::vector<float> share(size_t(V.rows()), 1.0f);
-    std::vector<int> want = FoldRelief(V, reach).relieve(V, w, {fold}, reach, 0.05f, share);
+    std::vector<int> want = FoldRelief(V, reach).relieve(V, w, 2, {fold}, reach, 0.05f, share);
     std::sort(got.begin(), got.end());
     std::sort(want.begin(), want.end());
     EXPECT_EQ(got, want);
     EXPECT_EQ(other, share) << "cells of " << cell;
   }
   std::vector<float> share(size_t(V.rows()), 1.0f);
-  std::vector<int> changed = FoldRelief(V, reach).relieve(V, w, {fold}, reach, 0.05f, share);
+  std::vector<int> changed = FoldRelief(V, reach).relieve(V, w, 2, {fold}, reach, 0.05f, share);
   std::sort(changed.begin(), changed.end());
   for (int v :
        {test::grid_vertex(kN, 4, 10), test::grid_vertex(kN, 5, 10), test::grid_vertex(kN, 5, 11)})
@@ -84,7 +84,7 @@ TEST(FoldRelief, OnlyTheVerticesThatBlendTheFoldsRegionsTakeLess) {
   const MatrixX3f V = test::grid(kN).V.cast<float>();
   const BlendWeights w = halves(V);
   std::vector<float> share(size_t(V.rows()), 1.0f);
-  FoldRelief(V, 4.0f).relieve(V, w, {fold_at(V, 8, 10, 0.5f, {0})}, 4.0f, 0.05f, share);
+  FoldRelief(V, 4.0f).relieve(V, w, 2, {fold_at(V, 8, 10, 0.5f, {0})}, 4.0f, 0.05f, share);
   int lowered = 0;
   for (int v = 0; v < int(V.rows()); ++v) {
     if (V(v, 0) >= 10) EXPECT_EQ(share[size_t(v)], 1.0f) << "vertex " << v;
@@ -108,7 +108,7 @@ TEST(FoldRelief, TheShareFadesWithTheFoldsRegionsBlendWeight) {
   const Fold fold = fold_at(V, 8, 10, 0.3f, {0});
   const float reach = 8.0f;
   std::vector<float> share(size_t(V.rows()), 1.0f);
-  FoldRelief(V, reach).relieve(V, w, {fold}, reach, 0.05f, share);
+  FoldRelief(V, reach).relieve(V, w, 2, {fold}, reach, 0.05f, share);
   for (int i = 0; i <= kN; ++i) {
     const int v = test::grid_vertex(kN, i, 10);
     const float d = std::max((V.row(v).transpose() - fold.centre).norm() - fold.radius, 0.0f);
@@ -122,24 +122,40 @@ TEST(FoldRelief, TheShareFadesWithTheFoldsRegionsBlendWeight) {
   }
 }
 
+TEST(FoldRelief, WeightOutsideEveryRegionDoesNotSpareTheFold) {
+  // Each vertex blends region 0 at half its weight and the outside (slot region 2 of 2
+  // regions, which has no correction) at the other half: the fold's corners still get its share.
+  const MatrixX3f V = test::grid(kN).V.cast<float>();
+  BlendWeights w = halves(V);
+  for (int v = 0; v < int(V.rows()); ++v) {
+    const size_t at = size_t(v) * BlendWeights::kSlots;
+    w.region[at] = 0, w.weight[at] = 32768;
+    w.region[at + 1] = 2, w.weight[at + 1] = 32767;
+  }
+  std::vector<float> share(size_t(V.rows()), 1.0f);
+  FoldRelief(V, 2.0f).relieve(V, w, 2, {fold_at(V, 4, 4, 0.5f, {0})}, 2.0f, 0.05f, share);
+  EXPECT_FLOAT_EQ(share[size_t(test::grid_vertex(kN, 4, 4))], 0.5f);
+}
+
 TEST(FoldRelief, FoldsMultiplyAndASmallShareBecomesNone) {
   const MatrixX3f V = test::grid(kN).V.cast<float>();
   const BlendWeights w = halves(V);
   const FoldRelief relief(V, 2.0f);
   std::vector<float> share(size_t(V.rows()), 1.0f);
   const int corner = test::grid_vertex(kN, 4, 4);
-  relief.relieve(V, w, {fold_at(V, 4, 4, 0.5f, {0})}, 2.0f, 0.05f, share);
+  relief.relieve(V, w, 2, {fold_at(V, 4, 4, 0.5f, {0})}, 2.0f, 0.05f, share);
   EXPECT_FLOAT_EQ(share[size_t(corner)], 0.5f);
   // A second pass over the same face (its share now halved): the shares multiply.
-  relief.relieve(V, w, {fold_at(V, 4, 4, 0.5f, {0})}, 2.0f, 0.05f, share);
+  relief.relieve(V, w, 2, {fold_at(V, 4, 4, 0.5f, {0})}, 2.0f, 0.05f, share);
   EXPECT_FLOAT_EQ(share[size_t(corner)], 0.25f);
   // Under the floor: nothing of the correction is left.
-  relief.relieve(V, w, {fold_at(V, 4, 4, 0.1f, {0})}, 2.0f, 0.05f, share);
+  relief.relieve(V, w, 2, {fold_at(V, 4, 4, 0.1f, {0})}, 2.0f, 0.05f, share);
   EXPECT_EQ(share[size_t(corner)], 0.0f);
   // No folds, or no reach: nothing changes.
   const std::vector<float> before = share;
-  EXPECT_TRUE(relief.relieve(V, w, {}, 2.0f, 0.05f, share).empty());
-  EXPECT_TRUE(relief.relieve(V, w, {fold_at(V, 10, 10, 0.5f, {0, 1})}, 0.0f, 0.05f, share).empty());
+  EXPECT_TRUE(relief.relieve(V, w, 2, {}, 2.0f, 0.05f, share).empty());
+  EXPECT_TRUE(
+      relief.relieve(V, w, 2, {fold_at(V, 10, 10, 0.5f, {0, 1})}, 0.0f, 0.05f, share).empty());
   EXPECT_EQ(share, before);
 }
 
