@@ -640,18 +640,16 @@ const MatrixX3f& Stylizer::update(bool interactive) {
   // 2.5: 0.05 % above the plain path's energy, its anchors 0.53 % of the diagonal away).
   const bool finishing = !interactive && !settled_;
   if (finishing) solve_dirty_ = true;
-  if (relieved_ && (solve_dirty_ || weights_dirty_ || transforms_dirty_)) {
-    // Any new output starts from the whole correction, and from the solution that goes with it;
-    // unfold() lowers it where it folds. (Kept across a smoothing or a planarization drag, the
-    // shares only fell: the drag ended with less correction than the same look set at once.)
+  if (solve_dirty_ && relieved_) {
+    // A new solve starts from the whole correction; unfold() lowers it where it folds. A change
+    // of the transfer alone (smoothing; planarization without the Lanteri constraints) keeps the
+    // shares and lowers them further where new folds come: starting it again would re-solve
+    // wherever a fold near a landmark moved (a smoothing update 2 -> 50 ms on the 30k head), but
+    // a smoothing drag back to its start then ends with less correction than it began with.
     std::fill(share_.begin(), share_.end(), 1.0f);
     std::fill(region_scale_.begin(), region_scale_.end(), 1.0);
     solver_->set_correction_share({}, region_scale_);
     relieved_ = false;
-    if (!solve_dirty_ && !whole_state_.empty()) {
-      solver_->set_state(whole_state_);
-      transforms_dirty_ = true;
-    }
   }
   // The first solve (a one-shot result, the CLI's) and a drag's finish converge fully.
   const bool cold = whole_state_.empty() || finishing;

@@ -150,7 +150,7 @@ class Stylizer {
   // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
   // stopped it short.
   SolveReport solve_coarse(bool converge, bool interactive);
-  std::vector<float> share_;          // per vertex, the share of the correction applied this update
+  std::vector<float> share_;  // per vertex, the share of the correction since the last solve
   std::vector<double> region_scale_;  // per region, the share of its whole correction
   bool relieved_ = false;             // some share_ or region_scale_ is under 1
   std::vector<char> moved_;           // per vertex: redone by the last incremental blend

@@ -527,20 +527,3 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     diagonal = np.linalg.norm(V.max(0) - V.min(0))
     assert np.percentile(roughness[inside], 99.9) <= 4.0e-3 * diagonal
 
-
-def test_a_smoothing_drag_back_to_its_start_gives_the_same_output():
-    """Where the anchor correction folds faces, the unfolding lowers it; every new output starts
-    again from the whole correction. When the shares were kept across smoothing changes they only
-    fell, and a smoothing drag that came back to 1 ended 0.6 % of the diagonal away (the built-in
-    head, lambda_d 2.5)."""
-    V, F, lm = lanteri.builtin_head(5)
-    labels = lanteri.segment_vsa(V, F, regions=16)
-    s = lanteri.Stylizer(V, F, labels, lm)
-    s.set_params(exaggeration=2.5)
-    start = np.array(s.update(), dtype=np.float64)
-    assert s.timings["unfold_passes"] >= 1  # the case: the correction folds faces here
-    for smoothing in (0.6, 0.4, 0.3, 0.5, 0.8, 1.0):
-        s.set_params(smoothing=smoothing)
-        s.update()
-    diagonal = float(np.linalg.norm(np.ptp(V, axis=0)))
-    assert np.abs(np.array(s.update(), dtype=np.float64) - start).max() < 1e-5 * diagonal
