@@ -246,7 +246,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   }
   // Positions in float: the output is float32, so double input adds nothing to it.
   V_ = V.cast<float>();
-  relief_ = std::make_unique<FoldRelief>(V_, float(kFoldReach * solver_->mean_edge_length()));
+  relief_ = std::make_unique<FoldRelief>(V_, float(first_fold_reach()));
   diagonal_ = bounding_box_diagonal(V);
   // Give the set-up's scratch memory back to the system, so what stays is what updates use.
   malloc_trim(0);
@@ -575,7 +575,7 @@ std::vector<int> Stylizer::relieve_regions(const std::vector<Fold>& folds, doubl
 }
 
 double Stylizer::fold_reach() const {
-  return kFoldReach * (timings_.unfold_passes ? 2.0 : 1.0) * solver_->mean_edge_length();
+  return (timings_.unfold_passes ? 2.0 : 1.0) * first_fold_reach();
 }
 
 void Stylizer::settle_correction(bool cold, bool interactive) {

@@ -141,6 +141,8 @@ class Stylizer {
   static constexpr int kLocalPasses = 3;
   std::vector<int> relieve_regions(const std::vector<Fold>& folds, double floor);
   double fold_reach() const;  // this pass's
+  // The first pass's reach, also the relief grid's cell.
+  double first_fold_reach() const { return kFoldReach * solver_->mean_edge_length(); }
   // Unfold passes; with the Lanteri constraints on, a pass that changes the correction at a
   // landmark is followed by a re-solve and a whole blend (at most two local passes and one
   // regional; two in all in a drag's frame). cold (the first update, a one-shot result such as
