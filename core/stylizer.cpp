@@ -584,13 +584,24 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   // with them on, each of the first kSolves local passes that lowers it there, and the first
   // regional one, is followed by a warm re-solve and a whole blend, which the next
   // check then reads. Other passes redo only the vertices whose share they lowered, and their
-  // check only the faces those moved, and leave the constraints solved with the shares of the
-  // last re-solve. A drag's frame re-solves kSolves times at most. (Most reliefs stay clear of the
-  // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
-  // regions' whole correction.)
+  // check only the faces those moved; a plain update re-solves once more at the end if they
+  // lowered it at a landmark. A drag's frame re-solves kSolves times at most. (Most reliefs stay
+  // clear of the landmarks: on the 375k head an update re-solved once per update when every fold
+  // scaled its regions' whole correction.)
   constexpr int kPasses = 6, kSolves = 2, kRegionalSolves = 1;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
   int solves = 0, local_solves = 0;
+  auto solve_again = [&] {
+    if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
+    const int iterations = last_solved_ ? last_solve_.iterations : 0;
+    last_solve_ = solve_coarse(cold, interactive);
+    scaled_state_ = solver_->state();
+    last_solve_.iterations += iterations;
+    last_solved_ = true;
+    ++solves;
+    refresh_transforms();
+    blend();
+  };
   bool moved_only = false;
   while (timings_.unfold_passes < kPasses) {
     const std::vector<int> moved = unfold(moved_only);
@@ -603,21 +614,19 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
         (local || interactive ? solves < kSolves : solves - local_solves < kRegionalSolves) &&
         solver_->set_correction_share(share_, region_scale_)) {
       local_solves += local;
-      if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
-      const int iterations = last_solved_ ? last_solve_.iterations : 0;
-      last_solve_ = solve_coarse(cold, interactive);
-      scaled_state_ = solver_->state();
-      last_solve_.iterations += iterations;
-      last_solved_ = true;
-      ++solves;
-      refresh_transforms();
-      blend();
+      solve_again();
       moved_only = false;
     } else {
       blend(&moved);
       moved_only = true;
     }
   }
+  // The passes after the last re-solve may have lowered the correction at a landmark: a plain
+  // update solves once more with the shares as they ended, so that the Lanteri constraints hold
+  // the output that is shown (the 375k head at lambda_d 2.9, after 2.3: 1.74 -> 0.69 %). A drag's
+  // frame leaves that to its finish.
+  if (resolve && !interactive && solver_->set_correction_share(share_, region_scale_))
+    solve_again();
   if (solves == 0) scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
 }
 

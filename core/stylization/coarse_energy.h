@@ -146,6 +146,47 @@ struct EdgeLengthResidual {
   }
 };
 
+// The coarse mesh's fold guards (coarse_solve.h, kFoldGuardWeight): hinges that are zero until the
+// solution folds the coarse mesh, then grow fast. Where anchors crowd (an ear's rim, a nostril),
+// the dihedral term could spin a speck of a region or turn a short border edge right over, and
+// the dense mesh, which follows the anchors, folded there with it.
+// A coarse triangle whose area, signed against its rest orientation, falls under kappa of its
+// rest area: w (kappa - a / a0)^2.
+struct TriangleFoldResidual {
+  double rest_cross[3];  // (b - a) x (c - a) at rest
+  double rest_norm2;     // its squared norm
+  double kappa, weight;
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, T* r) const {
+    const T u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    const T v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const T ratio =
+        ((u[1] * v[2] - u[2] * v[1]) * rest_cross[0] + (u[2] * v[0] - u[0] * v[2]) * rest_cross[1] +
+         (u[0] * v[1] - u[1] * v[0]) * rest_cross[2]) /
+        T(rest_norm2);
+    r[0] = ratio < T(kappa) ? T(std::sqrt(2.0 * weight)) * (T(kappa) - ratio) : T(0);
+    return true;
+  }
+};
+
+// A short coarse edge whose ends move apart by more than tau of its length (turning it by about
+// 30 degrees at tau = 0.5, or shortening it by half): w (|e - e0| / |e0| - tau)^2.
+struct EdgeTurnResidual {
+  double rest[3];  // e0 = a - b at rest
+  double rest_length;
+  double tau, weight;
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    using std::sqrt;
+    const T d[3] = {a[0] - b[0] - rest[0], a[1] - b[1] - rest[1], a[2] - b[2] - rest[2]};
+    const T moved =
+        sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + T(1e-24 * rest_length * rest_length)) /
+        T(rest_length);
+    r[0] = moved > T(tau) ? T(std::sqrt(2.0 * weight)) * (moved - T(tau)) : T(0);
+    return true;
+  }
+};
+
 // E_vertex: lambda_v q / (2 L^2) |v - v0|^2, with L the length scale (the paper's |e_mean|) and q
 // the anchor's quadrature weight (1 in the paper's form).
 struct VertexResidual {

@@ -299,4 +299,39 @@ bool LanteriCost::Evaluate(double const* const* x, double* r, double** J) const 
   return true;
 }
 
+bool TriangleFoldCost::Evaluate(double const* const* x, double* r, double** J) const {
+  using V3 = Eigen::Vector3d;
+  const Eigen::Map<const V3> a(x[0]), b(x[1]), c(x[2]), rest(f_.rest_cross);
+  const V3 u = b - a, v = c - a;
+  const double ratio = u.cross(v).dot(rest) / f_.rest_norm2;
+  const double s = std::sqrt(2.0 * f_.weight);
+  const bool open = !(ratio < f_.kappa);
+  r[0] = open ? 0.0 : s * (f_.kappa - ratio);
+  if (!J) return true;
+  // ratio = rest . (u x v) / |rest|^2: d/du = v x rest, d/dv = rest x u.
+  const double k = open ? 0.0 : -s / f_.rest_norm2;
+  const V3 db = k * v.cross(rest), dc = k * rest.cross(u);
+  const V3 da = -(db + dc);
+  const V3* d[3] = {&da, &db, &dc};
+  for (int i = 0; i < 3; ++i)
+    if (J[i]) Eigen::Map<V3>{J[i]} = *d[i];
+  return true;
+}
+
+bool EdgeTurnCost::Evaluate(double const* const* x, double* r, double** J) const {
+  using V3 = Eigen::Vector3d;
+  const Eigen::Map<const V3> a(x[0]), b(x[1]), rest(f_.rest);
+  const V3 d = a - b - rest;
+  const double l = f_.rest_length;
+  const double len = std::sqrt(d.squaredNorm() + 1e-24 * l * l);
+  const double s = std::sqrt(2.0 * f_.weight);
+  const bool open = !(len / l > f_.tau);
+  r[0] = open ? 0.0 : s * (len / l - f_.tau);
+  if (!J) return true;
+  const V3 da = open ? V3::Zero() : V3(s / (l * len) * d);
+  if (J[0]) Eigen::Map<V3>{J[0]} = da;
+  if (J[1]) Eigen::Map<V3>{J[1]} = -da;
+  return true;
+}
+
 }  // namespace lanteri

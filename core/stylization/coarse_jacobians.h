@@ -6,6 +6,7 @@
 #pragma once
 
 #include <ceres/cost_function.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -103,6 +104,29 @@ class LanteriCost final : public RegionCost {
   LandmarkTransform a_, b_;
   double mean_edge_;
   const double* weight_;
+};
+
+// The fold guards (coarse_energy.h), with a quick exit while the hinge is open: ~200 of them on a
+// 30k head, nearly all at zero. With autodiff of the functors a 30k head's update solve took
+// 6.2-7.1 ms against 5.0-5.6 without the guards; 5.6 with these.
+class TriangleFoldCost final : public ceres::SizedCostFunction<1, 3, 3, 3> {
+ public:
+  explicit TriangleFoldCost(TriangleFoldResidual f) : f_(f) {}
+  bool Evaluate(double const* const* x, double* r, double** J) const override;
+  const TriangleFoldResidual& functor() const { return f_; }
+
+ private:
+  TriangleFoldResidual f_;
+};
+
+class EdgeTurnCost final : public ceres::SizedCostFunction<1, 3, 3> {
+ public:
+  explicit EdgeTurnCost(EdgeTurnResidual f) : f_(f) {}
+  bool Evaluate(double const* const* x, double* r, double** J) const override;
+  const EdgeTurnResidual& functor() const { return f_; }
+
+ private:
+  EdgeTurnResidual f_;
 };
 
 }  // namespace lanteri

@@ -291,6 +291,7 @@ void CoarseSolver::build() {
     term_blocks_["edge"].push_back(
         P.AddResidualBlock(cost, nullptr, &x_[size_t(3 * e.a)], &x_[size_t(3 * e.b)]));
   }
+  add_fold_guards();
   for (int a = 0; a < A; ++a) {
     double* block = &x_[size_t(3 * a)];
     if (!P.HasParameterBlock(block)) continue;
@@ -346,6 +347,42 @@ void CoarseSolver::build() {
     term_blocks_["lanteri"].push_back(P.AddResidualBlock(
         new LanteriCost(c.kind, ta, tb, length_scale_, &w_lanteri_, int(blocks.size())), nullptr,
         blocks));
+  }
+}
+
+void CoarseSolver::add_fold_guards() {
+  auto& P = *problem_;
+  auto free = [&](std::initializer_list<int> anchors) {
+    bool any_free = false;
+    for (int a : anchors) {
+      if (!P.HasParameterBlock(&x_[size_t(3 * a)])) return false;
+      any_free = any_free || !abs_.anchor_fixed[size_t(a)];
+    }
+    return any_free;
+  };
+  auto at = [&](int a) { return &x_[size_t(3 * a)]; };
+  for (const auto& t : abs_.triangles) {
+    if (!free({t[0], t[1], t[2]})) continue;
+    const Vec3 a = abs_.anchor_position.row(t[0]), b = abs_.anchor_position.row(t[1]),
+               c = abs_.anchor_position.row(t[2]);
+    const Vec3 x = (b - a).cross(c - a);
+    if (!(x.squaredNorm() > 0)) continue;
+    auto* cost = new TriangleFoldCost(
+        TriangleFoldResidual{{x[0], x[1], x[2]}, x.squaredNorm(), kTriangleKept, kFoldGuardWeight});
+    term_blocks_["fold_guard"].push_back(
+        P.AddResidualBlock(cost, nullptr, at(t[0]), at(t[1]), at(t[2])));
+  }
+  // The short edges, of the borders and of the triangles, each once.
+  std::set<std::pair<int, int>> edges;
+  for (const auto& e : abs_.edges) edges.insert(std::minmax(e.a, e.b));
+  for (const auto& t : abs_.triangles)
+    for (int k = 0; k < 3; ++k) edges.insert(std::minmax(t[size_t(k)], t[size_t(k + 1) % 3]));
+  for (const auto& [i, j] : edges) {
+    const Vec3 e = abs_.anchor_position.row(i) - abs_.anchor_position.row(j);
+    if (i == j || !free({i, j}) || !(e.norm() > 0) || e.norm() > kShortEdge * mean_edge_) continue;
+    auto* cost = new EdgeTurnCost(
+        EdgeTurnResidual{{e[0], e[1], e[2]}, e.norm(), kEdgeTurn, kFoldGuardWeight});
+    term_blocks_["fold_guard"].push_back(P.AddResidualBlock(cost, nullptr, at(i), at(j)));
   }
 }
 

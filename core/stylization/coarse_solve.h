@@ -57,6 +57,24 @@ constexpr double kPairDropFloor = 0.05;
 // sum of the region's pair weights.
 constexpr double kTurnStabilizer = 4.0;
 
+// The coarse mesh's fold guards (coarse_energy.h): no coarse triangle may keep less than
+// kTriangleKept of its rest area (signed: a flip is negative), and no coarse edge shorter than
+// kShortEdge mean coarse edges may have its ends move apart by more than kEdgeTurn of its length.
+// The dihedral term spun specks of regions at ears and nostrils (a 375k head cut by its own VSA,
+// at lambda_d 2.3: two coarse triangles flipped, a 1.4 mm edge turned 75 degrees), and the dense
+// mesh, which follows the anchors, folded there with them: 147 flipped triangles before the
+// unfolding (28 with the guards), whose relief then took most of the correction off the big
+// regions around them. Longer edges are left free: guarding every edge held back the
+// exaggeration itself (a 30k head's largest motion at lambda_d 2.3: 3.46 -> 2.84 % of the
+// diagonal). The guards are hinges, zero until a limit is passed; the other terms sum to about
+// the number of region pairs. At a weight of 1000 the warm solves stalled (their conjugate-
+// gradient steps rejected one after another on the stiff hinges); 100 took 1.5-2.5x the steps
+// of no guard, 30 about 1.2x.
+constexpr double kTriangleKept = 0.5;
+constexpr double kEdgeTurn = 0.5;
+constexpr double kShortEdge = 0.3;
+constexpr double kFoldGuardWeight = 30.0;
+
 // Per region, 1 for a region the solve can stylize safely, fading to 0 for a sliver or a speck
 // (compactness 4 pi A / P^2 under 0.6, area under a fifth of the mean): their plane is barely
 // fixed by their anchors, so their pair weights and their anchor correction scale by it.
@@ -154,6 +172,7 @@ class CoarseSolver {
   void fit_rest_anchors();
   void rest_cosines();
   void build();
+  void add_fold_guards();  // part of build(): the hinges of kFoldGuardWeight
   void apply_weights(bool rest);
   void solve_rest();
   RegionShape shape_for(int region, std::map<int, int>& local, std::vector<double*>& blocks);

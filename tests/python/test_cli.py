@@ -75,7 +75,8 @@ def test_stylize_keeps_vertices_and_faces(tmp_path):
     s = json.loads(p.stdout)
     assert s["solver"]["iterations"] >= 1 and s["solver"]["converged"]
     assert set(s["solver"]["terms"]) == {
-        "dihedral", "stabilizer", "planarity", "area", "edge", "vertex", "normal", "lanteri"
+        "dihedral", "stabilizer", "planarity", "area", "edge", "vertex", "normal", "lanteri",
+        "fold_guard",
     }
     assert max(s["lanteri_changes"].values()) < 0.01
     V0, F0, _ = lanteri.builtin_head(5)

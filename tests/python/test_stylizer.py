@@ -477,6 +477,34 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 2
 
 
+
+def test_the_coarse_mesh_does_not_fold_at_the_sliders_end(head_scan):
+    """The fold guards (stylization/coarse_solve.h): at lambda_d 2.9 no coarse triangle keeps
+    under half its area, nor does a short coarse edge turn over. Without them, on this head, a
+    coarse triangle flipped (-1.15 of its area) and a short edge's ends moved 1.66 of its length
+    apart (0.47 and 0.52 with them)."""
+    V, F, lm = head_scan
+    s = lanteri.Stylizer(V, F, lanteri.segment_vsa(V, F, regions=24), lm)
+    s.set_params(exaggeration=2.9)
+    s.update()
+    rest, now = np.asarray(s.abstraction.anchor_positions), np.asarray(s.anchors_current)
+    T = np.asarray(s.abstraction.coarse_triangles)
+    def doubled_areas(X):
+        return np.cross(X[T[:, 1]] - X[T[:, 0]], X[T[:, 2]] - X[T[:, 0]])
+    kept = np.sum(doubled_areas(rest) * doubled_areas(now), 1) / np.sum(doubled_areas(rest) ** 2, 1)
+    assert kept.min() > 0.4, kept.min()
+    border = np.asarray(s.abstraction.coarse_edges)[:, :2]
+    mean_edge = np.linalg.norm(rest[border[:, 0]] - rest[border[:, 1]], axis=1).mean()
+    edges = np.unique(np.sort(np.concatenate([border] + [T[:, [k, (k + 1) % 3]] for k in range(3)]),
+                              axis=1), axis=0)
+    length = np.linalg.norm(rest[edges[:, 0]] - rest[edges[:, 1]], axis=1)
+    short = edges[length < 0.3 * mean_edge]
+    assert len(short) >= 10  # this head has 33
+    moved = (np.linalg.norm((now - rest)[short[:, 0]] - (now - rest)[short[:, 1]], axis=1)
+             / length[length < 0.3 * mean_edge])
+    assert moved.max() < 0.65, moved.max()
+
+
 def cotangent_laplacian(V, F, D):
     """Each row of D less its neighbours' (cotangent weights, per unit of the vertex's
     barycentric area) times the mean vertex area: a length, and the same for a smooth field on

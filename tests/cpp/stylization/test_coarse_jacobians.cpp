@@ -5,6 +5,7 @@
 
 #include "coarse_fixtures.h"
 #include "stylization/coarse_jacobians.h"
+#include "stylization/coarse_solve.h"
 
 namespace lanteri {
 namespace {
@@ -150,6 +151,43 @@ TEST_P(CoarseJacobians, LanteriDistance) {
   LanteriCost analytic(LanteriKind::RelativeDistance, pa, pb, 0.8, &kWeight, kAnchors);
   expect_same(analytic, *dynamic_cost(new LanteriDistanceResidual{pa, pb, &kWeight}, kAnchors, 1),
               Blocks(moved(rest, GetParam() + 3)));
+}
+
+// The fold guards: a hinge, zero (value and Jacobian) while the coarse mesh keeps its shape, and
+// the functor's derivative once it folds.
+TEST_P(CoarseJacobians, FoldGuards) {
+  const auto x = random_configuration(GetParam());
+  const Vec3 a = x[0], b = x[1], c = x[2];
+  const Vec3 cross = (b - a).cross(c - a);
+  const TriangleFoldResidual tri{
+      {cross[0], cross[1], cross[2]}, cross.squaredNorm(), kTriangleKept, kFoldGuardWeight};
+  const Vec3 e = a - b;
+  const EdgeTurnResidual edge{{e[0], e[1], e[2]}, e.norm(), kEdgeTurn, kFoldGuardWeight};
+  // Folded: the triangle turned over (c mirrored through a), the edge turned 90 degrees.
+  const Vec3 turned = a + (b - a).cross(cross).normalized() * e.norm();
+  const Blocks over({a, b, a + (a - c)}), across({a, turned});
+  const TriangleFoldCost tri_analytic(tri);
+  const ceres::AutoDiffCostFunction<TriangleFoldResidual, 1, 3, 3, 3> tri_autodiff(
+      new TriangleFoldResidual(tri));
+  EXPECT_GT(residuals_of(tri_analytic, over)[0], 0.0);
+  expect_same(tri_analytic, tri_autodiff, over);
+  const EdgeTurnCost edge_analytic(edge);
+  const ceres::AutoDiffCostFunction<EdgeTurnResidual, 1, 3, 3> edge_autodiff(
+      new EdgeTurnResidual(edge));
+  EXPECT_GT(residuals_of(edge_analytic, across)[0], 0.0);
+  expect_same(edge_analytic, edge_autodiff, across);
+  // At rest and a little away, both are open: nothing.
+  const Vec3 nudge(0.01, -0.02, 0.015);
+  for (const Blocks& open : {Blocks({a, b, c}), Blocks({a + nudge, b, c - nudge})}) {
+    double r = 1, J0[3] = {1, 1, 1}, J1[3] = {1, 1, 1}, J2[3] = {1, 1, 1};
+    double* J[3] = {J0, J1, J2};
+    ASSERT_TRUE(TriangleFoldCost(tri).Evaluate(open.data(), &r, J));
+    EXPECT_EQ(r, 0.0);
+    for (const double* j : {J0, J1, J2}) EXPECT_EQ(Eigen::Map<const Vec3>(j).norm(), 0.0);
+    ASSERT_TRUE(EdgeTurnCost(edge).Evaluate(open.data(), &r, J));
+    EXPECT_EQ(r, 0.0);
+    for (const double* j : {J0, J1}) EXPECT_EQ(Eigen::Map<const Vec3>(j).norm(), 0.0);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, CoarseJacobians, ::testing::Values(1u, 2u, 3u, 42u, 2024u));
