@@ -69,11 +69,13 @@ constexpr double kTurnStabilizer = 4.0;
 // diagonal). The guards are hinges, zero until a limit is passed; the other terms sum to about
 // the number of region pairs. At a weight of 1000 the warm solves stalled (their conjugate-
 // gradient steps rejected one after another on the stiff hinges); 100 took 1.5-2.5x the steps
-// of no guard, 30 about 1.2x.
+// of no guard, 30 about 1.2x. Where a warm plain update stops in a flat valley depends on the
+// weight (the built-in head from lambda_d 1 to 2.5: 0.12 / 0.09 / 0.23 % of its size from a
+// direct solve at 10 / 20 / 30, 0.15 % with no guard).
 constexpr double kTriangleKept = 0.5;
 constexpr double kEdgeTurn = 0.5;
 constexpr double kShortEdge = 0.3;
-constexpr double kFoldGuardWeight = 30.0;
+constexpr double kFoldGuardWeight = 20.0;
 
 // Per region, 1 for a region the solve can stylize safely, fading to 0 for a sliver or a speck
 // (compactness 4 pi A / P^2 under 0.6, area under a fifth of the mean): their plane is barely
