@@ -468,11 +468,12 @@ def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     moved = np.linalg.norm(coarse, axis=1)
     big = moved >= 0.1 * moved.max()
     error = np.linalg.norm(P[anchors] - V[anchors] - coarse, axis=1)[big] / moved[big]
-    # Regression figures on this head (seed 3): median 0.02, 90th percentile 0.21 (0.21 / 0.48
-    # while a fold scaled its regions' whole correction, and the sliver guard scaled theirs); no
-    # well-shaped triangle flipped (README, "The look, measured").
+    # Regression figures on this head (seed 3): median 0.014, 90th percentile 0.15 (0.02 / 0.21
+    # before the coarse mesh's fold guards; 0.21 / 0.48 while a fold scaled its regions' whole
+    # correction, and the sliver guard scaled theirs); no well-shaped triangle flipped (README,
+    # "The look, measured").
     assert np.median(error) < 0.1, np.median(error)
-    assert np.percentile(error, 90) < 0.35, np.percentile(error, 90)
+    assert np.percentile(error, 90) < 0.25, np.percentile(error, 90)
     flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 2
 
