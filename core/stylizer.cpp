@@ -623,9 +623,11 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   }
   // The passes after the last re-solve may have lowered the correction at a landmark: a plain
   // update solves once more with the shares as they ended, so that the Lanteri constraints hold
-  // the output that is shown (the 375k head at lambda_d 2.9, after 2.3: 1.74 -> 0.69 %). A drag's
-  // frame leaves that to its finish.
-  if (resolve && !interactive && solver_->set_correction_share(share_, region_scale_))
+  // the output that is shown (the 375k head at lambda_d 2.9, after 2.3, with the fold guards at
+  // weight 30: 1.74 -> 0.69 %). Its output is not checked again, as the last pass's is not. A
+  // drag's frame leaves that to its finish. (Only after a pass that did not re-solve: with no pass
+  // at all, a face landmark's barycentric weights summing to 1 - 1e-16 read as a change.)
+  if (resolve && !interactive && moved_only && solver_->set_correction_share(share_, region_scale_))
     solve_again();
   if (solves == 0) scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
 }

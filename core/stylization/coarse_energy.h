@@ -170,7 +170,7 @@ struct TriangleFoldResidual {
 };
 
 // A short coarse edge whose ends move apart by more than tau of its length (turning it by about
-// 30 degrees at tau = 0.5, or shortening it by half): w (|e - e0| / |e0| - tau)^2.
+// 30 degrees at tau = 0.5, or shortening or stretching it by half): w (|e - e0| / |e0| - tau)^2.
 struct EdgeTurnResidual {
   double rest[3];  // e0 = a - b at rest
   double rest_length;

@@ -369,7 +369,7 @@ void CoarseSolver::add_fold_guards() {
     if (!(x.squaredNorm() > 0)) continue;
     auto* cost = new TriangleFoldCost(
         TriangleFoldResidual{{x[0], x[1], x[2]}, x.squaredNorm(), kTriangleKept, kFoldGuardWeight});
-    term_blocks_["fold_guard"].push_back(
+    term_blocks_["flip_guard"].push_back(
         P.AddResidualBlock(cost, nullptr, at(t[0]), at(t[1]), at(t[2])));
   }
   // The short edges, of the borders and of the triangles, each once.
@@ -382,7 +382,7 @@ void CoarseSolver::add_fold_guards() {
     if (i == j || !free({i, j}) || !(e.norm() > 0) || e.norm() > kShortEdge * mean_edge_) continue;
     auto* cost = new EdgeTurnCost(
         EdgeTurnResidual{{e[0], e[1], e[2]}, e.norm(), kEdgeTurn, kFoldGuardWeight});
-    term_blocks_["fold_guard"].push_back(P.AddResidualBlock(cost, nullptr, at(i), at(j)));
+    term_blocks_["flip_guard"].push_back(P.AddResidualBlock(cost, nullptr, at(i), at(j)));
   }
 }
 

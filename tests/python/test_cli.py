@@ -76,7 +76,7 @@ def test_stylize_keeps_vertices_and_faces(tmp_path):
     assert s["solver"]["iterations"] >= 1 and s["solver"]["converged"]
     assert set(s["solver"]["terms"]) == {
         "dihedral", "stabilizer", "planarity", "area", "edge", "vertex", "normal", "lanteri",
-        "fold_guard",
+        "flip_guard",
     }
     assert max(s["lanteri_changes"].values()) < 0.01
     V0, F0, _ = lanteri.builtin_head(5)

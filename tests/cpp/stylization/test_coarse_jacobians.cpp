@@ -3,6 +3,8 @@
 // when Ceres asks for only some blocks' Jacobians, and pass ceres::GradientChecker themselves.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "coarse_fixtures.h"
 #include "stylization/coarse_jacobians.h"
 #include "stylization/coarse_solve.h"
@@ -184,6 +186,8 @@ TEST_P(CoarseJacobians, FoldGuards) {
     ASSERT_TRUE(TriangleFoldCost(tri).Evaluate(open.data(), &r, J));
     EXPECT_EQ(r, 0.0);
     for (const double* j : {J0, J1, J2}) EXPECT_EQ(Eigen::Map<const Vec3>(j).norm(), 0.0);
+    r = 1;  // the edge's cost must write them again
+    std::fill(J0, J0 + 3, 1.0), std::fill(J1, J1 + 3, 1.0);
     ASSERT_TRUE(EdgeTurnCost(edge).Evaluate(open.data(), &r, J));
     EXPECT_EQ(r, 0.0);
     for (const double* j : {J0, J1}) EXPECT_EQ(Eigen::Map<const Vec3>(j).norm(), 0.0);
