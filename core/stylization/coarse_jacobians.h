@@ -106,14 +106,13 @@ class LanteriCost final : public RegionCost {
   const double* weight_;
 };
 
-// The fold guards (coarse_energy.h), with a quick exit while the hinge is open: ~200 of them on a
-// 30k head, nearly all at zero. With autodiff of the functors a 30k head's update solve took
+// The fold guards (coarse_energy.h), analytic: ~200 of them on a 30k head, nearly all open (zero
+// value and Jacobian). With autodiff of the functors a 30k head's update solve took
 // 6.2-7.1 ms against 5.0-5.6 without the guards; 5.6 with these.
 class TriangleFoldCost final : public ceres::SizedCostFunction<1, 3, 3, 3> {
  public:
   explicit TriangleFoldCost(TriangleFoldResidual f) : f_(f) {}
   bool Evaluate(double const* const* x, double* r, double** J) const override;
-  const TriangleFoldResidual& functor() const { return f_; }
 
  private:
   TriangleFoldResidual f_;
@@ -123,7 +122,6 @@ class EdgeTurnCost final : public ceres::SizedCostFunction<1, 3, 3> {
  public:
   explicit EdgeTurnCost(EdgeTurnResidual f) : f_(f) {}
   bool Evaluate(double const* const* x, double* r, double** J) const override;
-  const EdgeTurnResidual& functor() const { return f_; }
 
  private:
   EdgeTurnResidual f_;

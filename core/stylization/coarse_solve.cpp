@@ -352,17 +352,18 @@ void CoarseSolver::build() {
 
 void CoarseSolver::add_fold_guards() {
   auto& P = *problem_;
-  auto free = [&](std::initializer_list<int> anchors) {
+  auto at = [&](int a) { return &x_[size_t(3 * a)]; };
+  // In the problem, and not every anchor fixed.
+  auto guarded = [&](std::initializer_list<int> anchors) {
     bool any_free = false;
     for (int a : anchors) {
-      if (!P.HasParameterBlock(&x_[size_t(3 * a)])) return false;
+      if (!P.HasParameterBlock(at(a))) return false;
       any_free = any_free || !abs_.anchor_fixed[size_t(a)];
     }
     return any_free;
   };
-  auto at = [&](int a) { return &x_[size_t(3 * a)]; };
   for (const auto& t : abs_.triangles) {
-    if (!free({t[0], t[1], t[2]})) continue;
+    if (!guarded({t[0], t[1], t[2]})) continue;
     const Vec3 a = abs_.anchor_position.row(t[0]), b = abs_.anchor_position.row(t[1]),
                c = abs_.anchor_position.row(t[2]);
     const Vec3 x = (b - a).cross(c - a);
@@ -379,9 +380,10 @@ void CoarseSolver::add_fold_guards() {
     for (int k = 0; k < 3; ++k) edges.insert(std::minmax(t[size_t(k)], t[size_t(k + 1) % 3]));
   for (const auto& [i, j] : edges) {
     const Vec3 e = abs_.anchor_position.row(i) - abs_.anchor_position.row(j);
-    if (i == j || !free({i, j}) || !(e.norm() > 0) || e.norm() > kShortEdge * mean_edge_) continue;
-    auto* cost = new EdgeTurnCost(
-        EdgeTurnResidual{{e[0], e[1], e[2]}, e.norm(), kEdgeTurn, kFoldGuardWeight});
+    const double length = e.norm();
+    if (i == j || !guarded({i, j}) || !(length > 0) || length > kShortEdge * mean_edge_) continue;
+    auto* cost =
+        new EdgeTurnCost(EdgeTurnResidual{{e[0], e[1], e[2]}, length, kEdgeTurn, kFoldGuardWeight});
     term_blocks_["flip_guard"].push_back(P.AddResidualBlock(cost, nullptr, at(i), at(j)));
   }
 }
