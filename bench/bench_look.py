@@ -25,7 +25,7 @@ Transfer (at lambda_d = 2.3): for regions over 2 % of the area, the rotation of 
 plane over the coarse plane's rotation (area-weighted mean and minimum), and at the anchors the
 error of the output's displacement against the coarse anchors' displacement (median and 90th
 percentile, relative to the coarse displacement, over anchors that move at least a tenth of the
-largest anchor motion).
+largest anchor motion; and how many of those miss it by over 20 %).
 """
 
 from __future__ import annotations
@@ -136,6 +136,8 @@ def transfer_figures(s, V, F, labels, K, P):
         "rotation_ratio_min": float(ratio.min()) if moving.any() else float("nan"),
         "anchor_error_median": float(np.median(error)) if counted.any() else float("nan"),
         "anchor_error_p90": float(np.percentile(error, 90)) if counted.any() else float("nan"),
+        "anchors_over_20pct": int(np.count_nonzero(error > 0.2)),
+        "anchors_counted": int(np.count_nonzero(counted)),
     }
 
 
@@ -211,7 +213,8 @@ def main() -> int:
         t = rows["transfer"]
         print(f"{'':16} transfer at 2.3: rotation ratio {t['rotation_ratio_mean']:.2f} "
               f"(min {t['rotation_ratio_min']:.2f}), anchor error median "
-              f"{t['anchor_error_median']:.2f} p90 {t['anchor_error_p90']:.2f}")
+              f"{t['anchor_error_median']:.2f} p90 {t['anchor_error_p90']:.2f}, over 0.2 at "
+              f"{t['anchors_over_20pct']} of {t['anchors_counted']}")
     base = results.get("30k cm tol0.2")
     if base:
         for lam in ("1.0", "2.3"):
