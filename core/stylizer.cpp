@@ -16,8 +16,7 @@ double since(Clock::time_point t0) {
 
 // Skinning weights at a landmark: its vertex's, or its face's vertices' blended barycentrically.
 LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, const MatrixX3i& F,
-                       const BlendWeights& w, const AnchorCorrection& correction,
-                       const Abstraction& abstraction, int K) {
+                       const BlendWeights& w, const AnchorCorrection& correction, int K) {
   LandmarkBlend b;
   b.point = landmark_position(V, F, l);
   std::map<int, double> acc;
@@ -39,8 +38,7 @@ LandmarkBlend blend_at(const Landmark& l, const Eigen::Ref<const MatrixX3d>& V, 
     // The anchor correction's weights at the landmark, as the transfer will apply them.
     std::vector<double> kappa;
     auto add_kappa = [&](int v, double f) {
-      const std::vector<double> k =
-          correction.weights(v, r, int(abstraction.region_anchors[size_t(r)].size()));
+      const std::vector<double> k = correction.weights(v, r);
       if (kappa.empty()) kappa.assign(k.size(), 0.0);
       for (size_t a = 0; a < k.size() && a < kappa.size(); ++a) kappa[a] += f * k[a];
     };
@@ -213,19 +211,20 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   for (const auto& m : measures_) {
     LanteriConstraint c;
     c.kind = m.kind;
-    c.a = blend_at(landmarks_.at(m.a), V, F_, blend_weights_, *correction_, *abstraction_, K);
-    if (!m.b.empty())
-      c.b = blend_at(landmarks_.at(m.b), V, F_, blend_weights_, *correction_, *abstraction_, K);
+    c.a = blend_at(landmarks_.at(m.a), V, F_, blend_weights_, *correction_, K);
+    if (!m.b.empty()) c.b = blend_at(landmarks_.at(m.b), V, F_, blend_weights_, *correction_, K);
     constraints.push_back(std::move(c));
   }
-  solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints));
+  std::vector<std::vector<int>> corrected(static_cast<size_t>(K));
+  for (int r = 0; r < K; ++r) corrected[size_t(r)] = correction_->anchors(r);
+  solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints), corrected);
   calibrate_exaggeration(V, labels, abstraction_options);
   transforms_.assign(size_t(K) + 1, Affine{});
   residuals_.resize(size_t(K));
   share_.assign(size_t(V.rows()), 1.0f);
   region_scale_.assign(size_t(K), 1.0);
   for (int r = 0; r < K; ++r)
-    residuals_[size_t(r)].setZero(Eigen::Index(abstraction_->region_anchors[size_t(r)].size()), 3);
+    residuals_[size_t(r)].setZero(Eigen::Index(correction_->anchors(r).size()), 3);
   out_.resize(V.rows(), 3);
   setup_seconds["solver"] = since(t0);
   // The adjacency and the faces are only needed to set up (updates read the pyramid and the

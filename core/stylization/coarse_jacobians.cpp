@@ -232,11 +232,10 @@ void LanteriCost::fitted_transform(const LandmarkTransform& t, size_t i, const R
   const double w = t.blend.weights[i];
   const RegionShape& shape = t.shapes[i];
   const PointMotion& m = t.motion(i);
+  const std::vector<int>& corrected = t.corrected[i];
   V3 s = V3::Zero(), k_sum = V3::Zero();
-  for (size_t a = 0; a < m.beta.size(); ++a) {
-    s += m.beta[a] * at(x, shape.anchors[a]);
-    k_sum += m.kappa[a] * at(x, shape.anchors[a]);
-  }
+  for (size_t a = 0; a < m.beta.size(); ++a) s += m.beta[a] * at(x, shape.anchors[a]);
+  for (size_t a = 0; a < m.kappa.size(); ++a) k_sum += m.kappa[a] * at(x, corrected[size_t(a)]);
   using Jet = ceres::Jet<double, 9>;
   Jet n[3], c[3], sj[3], kj[3], out[3];
   for (int k = 0; k < 3; ++k) {
@@ -255,8 +254,9 @@ void LanteriCost::fitted_transform(const LandmarkTransform& t, size_t i, const R
   for (int b = 0; b < blocks(); ++b)
     (*dq)[size_t(b)] += d.leftCols<3>() * g.dn[size_t(b)] + d.middleCols<3>(3) * g.dc[size_t(b)];
   for (size_t a = 0; a < m.beta.size(); ++a)
-    (*dq)[size_t(shape.anchors[a])] +=
-        m.beta[a] * d.rightCols<3>() + w * m.kappa[a] * M3::Identity();
+    (*dq)[size_t(shape.anchors[a])] += m.beta[a] * d.rightCols<3>();
+  for (size_t a = 0; a < m.kappa.size(); ++a)
+    (*dq)[size_t(corrected[a])] += w * m.kappa[a] * M3::Identity();
 }
 
 bool LanteriCost::Evaluate(double const* const* x, double* r, double** J) const {

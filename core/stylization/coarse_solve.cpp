@@ -61,9 +61,11 @@ double dihedral_gain(double exaggeration) {
 }
 
 CoarseSolver::CoarseSolver(const Abstraction& abstraction,
-                           std::vector<LanteriConstraint> constraints)
-    : abs_(abstraction), constraints_(std::move(constraints)) {
+                           std::vector<LanteriConstraint> constraints,
+                           std::vector<std::vector<int>> corrected)
+    : abs_(abstraction), constraints_(std::move(constraints)), corrected_(std::move(corrected)) {
   const int K = abs_.graph.region_count;
+  if (corrected_.empty()) corrected_ = abs_.region_anchors;
   const int A = int(abs_.anchor_vertex.size());
   input_x_.resize(size_t(3 * A));
   for (int a = 0; a < A; ++a)
@@ -213,7 +215,7 @@ void CoarseSolver::fit_rest_anchors() {
   const int K = abs_.graph.region_count;
   fits_.assign(size_t(K), AnchorFit{});
   for (int r = 0; r < K; ++r) {
-    const auto& anchors = abs_.region_anchors[size_t(r)];
+    const auto& anchors = corrected_[size_t(r)];
     fits_[size_t(r)] = anchor_fit(anchor_rows(anchors, rest_x_), anchor_rows(anchors, input_x_),
                                   region_anchor_length_[size_t(r)], rest_normal_[size_t(r)],
                                   rest_centroid_[size_t(r)]);
@@ -224,15 +226,14 @@ Affine CoarseSolver::region_transform(int r, double mu, const Vec3& plane_n,
                                       const Vec3& plane_c) const {
   Vec3 n1, c1;
   plane_of(r, x_, n1, c1);
-  return fitted_region_transform(fits_[size_t(r)], anchor_rows(abs_.region_anchors[size_t(r)], x_),
-                                 n1, c1, mu, plane_n, plane_c);
+  return fitted_region_transform(fits_[size_t(r)], anchor_rows(corrected_[size_t(r)], x_), n1, c1,
+                                 mu, plane_n, plane_c);
 }
 
 MatrixX3d CoarseSolver::region_residuals(int r) const {
   Vec3 n1, c1;
   plane_of(r, x_, n1, c1);
-  return anchor_residuals(fits_[size_t(r)], anchor_rows(abs_.region_anchors[size_t(r)], x_), n1,
-                          c1);
+  return anchor_residuals(fits_[size_t(r)], anchor_rows(corrected_[size_t(r)], x_), n1, c1);
 }
 
 void CoarseSolver::build() {
@@ -326,6 +327,9 @@ void CoarseSolver::build() {
       t.blend.weights.push_back(blend.weights[i]);
       t.blend.kappa.push_back(i < blend.kappa.size() ? blend.kappa[i] : std::vector<double>{});
       t.shapes.push_back(shape_for(r, local, blocks));
+      t.corrected.emplace_back();
+      auto index = block_indexer(local, blocks, x_);
+      for (int a : corrected_[size_t(r)]) t.corrected.back().push_back(index(a));
     }
     return t;
   };

@@ -39,7 +39,7 @@ struct CoarseWeights {
 // the weight, while the paper's Figure 7 reads lambda_d = 1 as a pleasing amount and 2.3 as
 // "pushed too far": the curve makes 1 open adjacent planes by ~2 degrees on a head and 2.3 by
 // ~5-6 (measured by bench/bench_look.py), and stays finite up to the slider's end (3).
-constexpr double kDihedralGain = 3.25;
+constexpr double kDihedralGain = 3.0;
 constexpr double kDihedralLimit = 4.5;
 double dihedral_gain(double exaggeration);
 
@@ -100,7 +100,10 @@ struct LanteriConstraint {
 
 class CoarseSolver {
  public:
-  CoarseSolver(const Abstraction& abstraction, std::vector<LanteriConstraint> constraints);
+  // corrected[r]: the anchors region r's transfer correction follows, region_anchors[r] first
+  // (AnchorCorrection::anchors); empty: each region's own.
+  CoarseSolver(const Abstraction& abstraction, std::vector<LanteriConstraint> constraints,
+               std::vector<std::vector<int>> corrected = {});
   CoarseSolver(const CoarseSolver&) = delete;
   CoarseSolver& operator=(const CoarseSolver&) = delete;
 
@@ -206,7 +209,8 @@ class CoarseSolver {
   double length_scale_ = 1.0;
   std::vector<double> anchor_length_;
   std::vector<std::vector<double>> region_anchor_length_;
-  std::vector<AnchorFit> fits_;      // per region, from the rest anchors
+  std::vector<std::vector<int>> corrected_;  // per region, see the constructor
+  std::vector<AnchorFit> fits_;              // per region, from the rest anchors
   std::vector<double> rest_cosine_;  // n_i . n_j at rest, per adjacency (the stabilizer's c0)
   std::vector<double> stabilizer_;   // the pair stabilizer's beta, per adjacency
   std::vector<double> w_turn_;       // the turn stabilizer's weight, per region

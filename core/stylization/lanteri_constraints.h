@@ -31,7 +31,8 @@ struct LandmarkBlend {
   Vec3 point = Vec3::Zero();
   std::vector<int> regions;     // region ids
   std::vector<double> weights;  // skinning weights (sum to 1 over regions and outside)
-  // Per region: the transfer's anchor-correction weights at the point (one per region anchor).
+  // Per region: the transfer's anchor-correction weights at the point (one per anchor its
+  // correction follows, AnchorCorrection::anchors order).
   std::vector<std::vector<double>> kappa;
   // The mesh vertices the point sits on and their weights (its vertex, or its face's corners
   // with its barycentric coordinates): where it reads per-vertex fields such as the share of
@@ -44,6 +45,8 @@ struct LandmarkBlend {
 struct LandmarkTransform {
   LandmarkBlend blend;
   std::vector<RegionShape> shapes;  // one per blend region, indexed into the residual's blocks
+  // Per blend region, the anchors its correction follows (its fit's scan order), as blocks.
+  std::vector<std::vector<int>> corrected;
   const std::vector<Vec3>* rest_normal = nullptr;
   const std::vector<Vec3>* rest_centroid = nullptr;
   // Planarization T^p(mu_r) toward each region's full-resolution plane (Eq. 5); optional.
@@ -110,8 +113,9 @@ struct LandmarkTransform {
         for (size_t a = 0; a < m.beta.size(); ++a)
           for (int k = 0; k < 3; ++k) {
             s_sum[k] += T(m.beta[a]) * x[shapes[i].anchors[a]][k];
-            k_sum[k] += T(m.kappa[a]) * x[shapes[i].anchors[a]][k];
           }
+        for (size_t a = 0; a < m.kappa.size(); ++a)
+          for (int k = 0; k < 3; ++k) k_sum[k] += T(m.kappa[a]) * x[corrected[i][a]][k];
         fitted_point(n0d, m, n, c, s_sum, k_sum, q);
         for (int k = 0; k < 3; ++k) out[k] += T(blend.weights[i]) * q[k];
         continue;

@@ -36,7 +36,7 @@ AnchorFit anchor_fit(const std::vector<Eigen::Vector3d>& rest,
   for (double w : weight) total += std::max(0.0, w);
   Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
   double spread = 0;
-  for (size_t a = 0; a < rest.size(); ++a) {
+  for (size_t a = 0; a < weight.size(); ++a) {
     // Weightless anchors (no border length of their own) count as one each.
     const double w = total > 0 ? std::max(0.0, weight[a]) : 1.0;
     Eigen::Vector3d z;
@@ -120,8 +120,8 @@ PointMotion point_motion(const AnchorFit& fit, const Eigen::Vector3d& p_planar,
                          const std::vector<double>& kappa) {
   PointMotion m;
   affine_coefficients(fit, p_planar, m);
-  m.kappa.assign(fit.z.size(), 0.0);
-  if (kappa.size() != fit.z.size()) return m;
+  m.kappa.assign(fit.scan.size(), 0.0);
+  if (kappa.size() != fit.scan.size()) return m;
   // + sum_a kappa_a r_a, r_a = offset_a + a' - T0(x_a): T0(x_a) is linear in the same
   // coefficients, so it folds into them.
   PointMotion at;

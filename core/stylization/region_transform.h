@@ -77,22 +77,26 @@ struct AnchorFit {
   std::vector<Eigen::Vector3d> z;                      // [u_a; 1] per rest anchor
   std::vector<double> weight;                          // l_a per anchor
   double ridge = 0.0;
+  // Per anchor of the correction (the fitted ones first, then those of other regions' borders
+  // that the region's correction also follows, transfer/anchor_correction.h):
   std::vector<Eigen::Vector3d> scan;    // x_a, the scan's anchors
   std::vector<Eigen::Vector3d> offset;  // x_a - a (scan minus rest)
 };
 
-// The fit's frame from the rest anchors and the scan's, their weights and the rest plane.
+// The fit's frame from the rest anchors and the scan's, their weights and the rest plane. The
+// first weight.size() anchors of rest and scan are the region's own, which the map is fitted to;
+// the others only get residuals.
 AnchorFit anchor_fit(const std::vector<Eigen::Vector3d>& rest,
                      const std::vector<Eigen::Vector3d>& scan, const std::vector<double>& weight,
                      const Eigen::Vector3d& n0, const Eigen::Vector3d& c0);
 
-// T_r = T_fit T^p_r(mu) from the current anchors (`current`, in the fit's order) and plane
+// T_r = T_fit T^p_r(mu) from the current anchors (`current`, in the fit's scan order) and plane
 // (n1, c1), planarized by mu toward the full-resolution plane (plane_n, plane_c).
 Affine fitted_region_transform(const AnchorFit& fit, const std::vector<Eigen::Vector3d>& current,
                                const Eigen::Vector3d& n1, const Eigen::Vector3d& c1, double mu,
                                const Eigen::Vector3d& plane_n, const Eigen::Vector3d& plane_c);
 
-// The residuals r_a (#anchors by 3, the fit's order) that T_fit at mu = 0 leaves.
+// The residuals r_a (one row per anchor of the fit's scan) that T_fit at mu = 0 leaves.
 MatrixX3d anchor_residuals(const AnchorFit& fit, const std::vector<Eigen::Vector3d>& current,
                            const Eigen::Vector3d& n1, const Eigen::Vector3d& c1);
 
@@ -102,11 +106,12 @@ MatrixX3d anchor_residuals(const AnchorFit& fit, const std::vector<Eigen::Vector
 //   s = sum_a beta_a a' - (sum_a beta_a) c1,
 // so the Lanteri residuals can differentiate T(p) p with the transfer's own map.
 struct PointMotion {
-  std::vector<double> beta, kappa;  // one per anchor
+  std::vector<double> beta;   // one per fitted anchor
+  std::vector<double> kappa;  // one per anchor of the fit's scan
   Eigen::Vector3d gamma = Eigen::Vector3d::Zero(), constant = Eigen::Vector3d::Zero();
   double height = 0.0, centre = 1.0;
 };
-// kappa: the correction's weights at the point (one per anchor of the fit; empty = none).
+// kappa: the correction's weights at the point (one per anchor of the fit's scan; empty = none).
 PointMotion point_motion(const AnchorFit& fit, const Eigen::Vector3d& p_planar,
                          const std::vector<double>& kappa);
 

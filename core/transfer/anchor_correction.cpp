@@ -102,18 +102,24 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
   const int K = abs.graph.region_count;
   const int nV = int(V.rows());
   const auto hats = hat_weights(V, abs);
-  // Each region's band: its own vertices and those its widest skinning weights reach.
-  std::vector<std::vector<int>> band(static_cast<size_t>(K));
+  // Each region's band: its own vertices and those its widest skinning weights reach; and where
+  // the borders hold its correction: its own vertices and those it weighs kHoldWeight at.
+  std::vector<std::vector<int>> band(static_cast<size_t>(K)), held(static_cast<size_t>(K));
   const SparseWeights& top = pyramid.level(pyramid.levels() - 1);
   for (int v = 0; v < nV; ++v)
-    for (uint32_t i = top.offsets[size_t(v)]; i < top.offsets[size_t(v) + 1]; ++i)
-      if (top.region[i] < K && top.weight_of(i) >= kBandWeight) band[top.region[i]].push_back(v);
+    for (uint32_t i = top.offsets[size_t(v)]; i < top.offsets[size_t(v) + 1]; ++i) {
+      if (top.region[i] >= K) continue;
+      if (top.weight_of(i) >= kBandWeight) band[top.region[i]].push_back(v);
+      if (top.weight_of(i) >= kHoldWeight) held[top.region[i]].push_back(v);
+    }
   for (int f = 0; f < int(F.rows()); ++f) {
     const int l = abs.graph.labels[size_t(f)];
     if (l >= 0)
-      for (int k = 0; k < 3; ++k) band[size_t(l)].push_back(F(f, k));
+      for (int k = 0; k < 3; ++k)
+        band[size_t(l)].push_back(F(f, k)), held[size_t(l)].push_back(F(f, k));
   }
   std::vector<std::vector<Row>> rows(static_cast<size_t>(K));
+  anchors_.assign(size_t(K), {});
   std::vector<int> local(size_t(nV), -1);
   std::vector<char> in_band(size_t(nV), 0);
   ParallelProgress steps(progress, K);
@@ -123,24 +129,32 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
     auto& verts = band[size_t(r)];
     std::sort(verts.begin(), verts.end());
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
-    const auto& anchors = abs.region_anchors[size_t(r)];
+    auto& holds = held[size_t(r)];
+    std::sort(holds.begin(), holds.end());
+    auto& anchors = anchors_[size_t(r)];
+    anchors = abs.region_anchors[size_t(r)];
     if (anchors.empty()) continue;  // a closed region on its own: nothing to correct
+    // The border vertices the region is held at are fixed (Dirichlet); the anchors of other
+    // regions' borders join the region's own, in the order the band meets them.
     std::map<int, int> column;
     for (size_t c = 0; c < anchors.size(); ++c) column[anchors[c]] = int(c);
-    for (int v : verts) in_band[size_t(v)] = 1;
-    // Faces of the band; a vertex on one of the region's own borders is fixed (Dirichlet).
-    std::vector<int> faces;
     std::vector<char> fixed(verts.size(), 0);
     for (size_t i = 0; i < verts.size(); ++i) {
       const int v = verts[i];
+      in_band[size_t(v)] = 1;
+      fixed[i] = !hats[size_t(v)].empty() && std::binary_search(holds.begin(), holds.end(), v);
+      if (fixed[i])
+        for (const auto& [a, x] : hats[size_t(v)])
+          if (column.emplace(a, int(anchors.size())).second) anchors.push_back(a);
+    }
+    std::vector<int> faces;
+    for (int v : verts)
       for (int j = topo.vertex_face_offsets[size_t(v)]; j < topo.vertex_face_offsets[size_t(v) + 1];
            ++j) {
         const int f = topo.vertex_faces[size_t(j)];
-        if (abs.graph.labels[size_t(f)] == r && !hats[size_t(v)].empty()) fixed[i] = 1;
         if (in_band[size_t(F(f, 0))] && in_band[size_t(F(f, 1))] && in_band[size_t(F(f, 2))])
           faces.push_back(f);
       }
-    }
     std::sort(faces.begin(), faces.end());
     faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
     int interior = 0;
@@ -180,7 +194,8 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
     for (const auto& row : rows[size_t(r)]) entries_[fill[size_t(row.vertex)]++] = row.entry;
 }
 
-std::vector<double> AnchorCorrection::weights(int v, int r, int anchors) const {
+std::vector<double> AnchorCorrection::weights(int v, int r) const {
+  const int anchors = int(anchors_[size_t(r)].size());
   std::vector<double> w;
   for (uint32_t i = offsets_[size_t(v)]; i < offsets_[size_t(v) + 1]; ++i) {
     const Entry& e = entries_[i];
@@ -194,7 +209,9 @@ std::vector<double> AnchorCorrection::weights(int v, int r, int anchors) const {
 }
 
 size_t AnchorCorrection::bytes() const {
-  return offsets_.size() * 4 + entries_.size() * sizeof(Entry);
+  size_t lists = 0;
+  for (const auto& a : anchors_) lists += a.size() * sizeof(int);
+  return offsets_.size() * 4 + entries_.size() * sizeof(Entry) + lists;
 }
 
 }  // namespace lanteri

@@ -4,10 +4,12 @@
 // border loop out of its plane: on ICT heads about 60 % of an anchor's motion. Each region r
 // therefore carries a correction C_r, the harmonic interpolation (cotangent Laplace) of its
 // anchors' residuals r_a: linear in arc length along its borders between anchors, harmonic inside,
-// and continued past its borders (harmonic, free at the far edge) over the band its skinning
-// weights reach, so the blend sum_r w_r (T_r(x) + C_r(x)) stays smooth. At an anchor every region
-// around it lands on the coarse position, so the output follows the coarse solution there; at rest
-// the residuals, and C_r, are zero.
+// and continued past its borders over the band its skinning weights reach (harmonic, free at the
+// far edge), so the blend sum_r w_r (T_r(x) + C_r(x)) stays smooth. The other regions' borders
+// hold C_r too where r weighs enough there (kHoldWeight), to the residuals of r's map at their
+// anchors: a region blended in at an anchor lands on the coarse position there, so the output
+// follows the coarse solution at the anchors whatever the smoothing. At rest the residuals, and
+// C_r, are zero.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,11 +28,14 @@ class AnchorCorrection {
                    const Abstraction& abstraction, const SkinningPyramid& pyramid,
                    const ProgressStage& progress = ProgressStage::silent());
 
-  // Region r's correction weights at vertex v (one per each of its `anchors` anchors, in
-  // abstraction.region_anchors[r] order), empty where v is outside r's band.
-  std::vector<double> weights(int v, int r, int anchors) const;
-  // Adds w C_r(v) = w sum_a phi_a(v) r_a to y, for region r's residuals `r3` (#region anchors
-  // by 3, row-major floats).
+  // The anchors region r's correction follows: abstraction.region_anchors[r], then those of
+  // the other borders within its band. Its residuals come in this order.
+  const std::vector<int>& anchors(int r) const { return anchors_[size_t(r)]; }
+  // Region r's correction weights at vertex v (one per anchor of anchors(r)), empty where v is
+  // outside r's band.
+  std::vector<double> weights(int v, int r) const;
+  // Adds w C_r(v) = w sum_a phi_a(v) r_a to y, for region r's residuals `r3` (#anchors(r) by 3,
+  // row-major floats).
   void add(int v, int r, const float* r3, double w, Eigen::Vector3d& y) const {
     for (uint32_t i = offsets_[size_t(v)]; i < offsets_[size_t(v) + 1]; ++i) {
       const Entry& e = entries_[i];
@@ -56,6 +61,15 @@ class AnchorCorrection {
   // percentile of the displacement's cotangent Laplacian on the bust at `sculpted`, smoothing
   // 1 and 3) and bench/bench_look.py's figures did not change.
   static constexpr float kBandWeight = 0.04f;
+  // Other regions' borders hold C_r where the widest level gives r at least this weight. Held to
+  // its own borders alone, a region blended in from two borders away left over 20 % of the coarse
+  // motion undone at 12 of the 30k head's 128 moving anchors (chord 0.1, lambda_d 2.3;
+  // bench/bench_look.py), 2 now. Held across the whole band, C_r must cancel r's map far from r,
+  // where r barely counts, and the steep field folded the large triangles under the chin where
+  // four regions meet: the unfolding then made the output depend on the path to a look (the test
+  // head's plain path to planarize 0.5 ended 0.27 % of the diagonal from a direct solve, 0.07 %
+  // at 0.15).
+  static constexpr float kHoldWeight = 0.15f;
   size_t bytes() const;
 
  private:
@@ -81,7 +95,8 @@ class AnchorCorrection {
     Entry entry;
   };
   static std::vector<Row> sparse_rows(const Eigen::MatrixXd& phi, int region);
-  std::vector<uint32_t> offsets_;  // CSR per vertex: the regions whose band holds it
+  std::vector<std::vector<int>> anchors_;  // per region, see anchors()
+  std::vector<uint32_t> offsets_;          // CSR per vertex: the regions whose band holds it
   std::vector<Entry> entries_;
 };
 

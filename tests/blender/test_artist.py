@@ -11,6 +11,7 @@ import subprocess
 import types
 
 import bpy
+import lanteri
 import numpy as np
 import pytest
 from conftest import blender_command, coords, evaluated_coords, key_coords
@@ -722,6 +723,7 @@ def test_a_preset_says_when_its_named_planes_are_missing(segmented):
     """On VSA regions `sculpted`'s eight named borders cannot apply: the preset's globals do, and
     the status line says what was skipped and how to get them."""
     assert bpy.ops.lanteri.apply_preset(preset="sculpted") == {"FINISHED"}, segmented.lanteri.error
-    assert segmented.lanteri.exaggeration == pytest.approx(1.5)
+    preset = lanteri.preset("sculpted")
+    assert segmented.lanteri.exaggeration == pytest.approx(preset["exaggeration"])
     assert "8 of its entries name face-template planes" in segmented.lanteri.warning
     assert all(b.exaggeration == 1.0 for b in segmented.lanteri.borders)

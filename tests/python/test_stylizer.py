@@ -455,27 +455,50 @@ def test_the_exaggeration_reads_the_same_at_a_finer_resolution():
     assert 0.75 < openings[1] / openings[0] < 1.33, openings
 
 
+def anchor_errors(s, V, P):
+    """|output - coarse motion| / |coarse motion| at the anchors that move at least a tenth of
+    the most (from the rest state, which the transfer maps from)."""
+    anchors = np.asarray(s.abstraction.anchors)
+    coarse = np.asarray(s.anchors_current) - np.asarray(s.anchors_rest)
+    moved = np.linalg.norm(coarse, axis=1)
+    big = moved >= 0.1 * moved.max()
+    return np.linalg.norm(P[anchors] - V[anchors] - coarse, axis=1)[big] / moved[big]
+
+
 def test_strong_exaggeration_keeps_the_anchors_and_folds_little(head_scan):
     V, F, lm = head_scan
     labels = np.asarray(lanteri.segment_vsa(V, F, regions=24))
     s = lanteri.Stylizer(V, F, labels, lm)
     s.set_params(exaggeration=2.3)
     P = s.update().astype(np.float64)
-    # The unfolding lowers the correction around the folding faces alone, so the output at the
-    # anchors follows the coarse solution (from the rest state, which the transfer maps from).
-    anchors = np.asarray(s.abstraction.anchors)
-    coarse = np.asarray(s.anchors_current) - np.asarray(s.anchors_rest)
-    moved = np.linalg.norm(coarse, axis=1)
-    big = moved >= 0.1 * moved.max()
-    error = np.linalg.norm(P[anchors] - V[anchors] - coarse, axis=1)[big] / moved[big]
-    # Regression figures on this head (seed 3): median 0.014, 90th percentile 0.15 (0.02 / 0.21
-    # before the coarse mesh's fold guards; 0.21 / 0.48 while a fold scaled its regions' whole
+    # The unfolding lowers the correction around the folding faces alone, and every region
+    # blended in at an anchor is held there, so the output at the anchors follows the coarse
+    # solution.
+    error = anchor_errors(s, V, P)
+    # Regression figures on this head (seed 3): median 0.0009, 90th percentile 0.045 (0.014 /
+    # 0.15 while each correction was held at its own region's borders alone; 0.02 / 0.21 before
+    # the coarse mesh's fold guards; 0.21 / 0.48 while a fold scaled its regions' whole
     # correction, and the sliver guard scaled theirs); no well-shaped triangle flipped (README,
     # "The look, measured").
-    assert np.median(error) < 0.1, np.median(error)
-    assert np.percentile(error, 90) < 0.25, np.percentile(error, 90)
+    assert np.median(error) < 0.01, np.median(error)
+    assert np.percentile(error, 90) < 0.1, np.percentile(error, 90)
     flipped = np.sum(face_normals(V, F) * face_normals(P, F), axis=1) < 0
     assert flipped[min_angles(V, F) >= 5.0].sum() <= 2
+
+
+def test_a_wide_blend_still_lands_on_the_anchors(head_scan):
+    """At twice the default smoothing, regions reach anchors two borders away; their corrections
+    are held at those borders too (transfer/anchor_correction.h, kHoldWeight), so the output
+    still follows the coarse anchors."""
+    V, F, lm = head_scan
+    labels = np.asarray(lanteri.segment_vsa(V, F, regions=24))
+    s = lanteri.Stylizer(V, F, labels, lm)
+    s.set_params(exaggeration=2.3, smoothing=2.0)
+    error = anchor_errors(s, V, s.update().astype(np.float64))
+    # Regression figures (seed 3): median 0.027, 90th percentile 0.12, 5 of 60 anchors over 0.2;
+    # held at their own region's borders alone, 0.096 / 0.36 and 16 of 60.
+    assert np.median(error) < 0.06, np.median(error)
+    assert np.percentile(error, 90) < 0.2, np.percentile(error, 90)
 
 
 
