@@ -155,6 +155,48 @@ TEST_P(CoarseJacobians, LanteriDistance) {
               Blocks(moved(rest, GetParam() + 3)));
 }
 
+// The Lanteri costs through the transfer's own map: the regions' fitted anchor motions plus the
+// anchor correction at the landmark, whose anchors run past each region's own (the other region's,
+// as where a region's correction is held at another region's borders).
+struct FittedRig {
+  std::vector<AnchorFit> fits;
+  std::vector<std::vector<int>> corrected = {{0, 1, 2, 3, 4, 5}, {1, 2, 4, 5, 0, 3}};
+  LandmarkRig rig;
+  explicit FittedRig(const std::vector<Vec3>& rest) : rig(rest) {
+    const std::vector<std::vector<double>> lengths = {{1.0, 0.7, 1.3, 0.9}, {0.8, 1.1, 1.0, 1.2}};
+    for (size_t r = 0; r < 2; ++r) {
+      std::vector<Vec3> at_rest, scan;
+      for (int a : corrected[r]) {
+        at_rest.push_back(rest[size_t(a)]);
+        scan.push_back(rest[size_t(a)] + Vec3(0.01 * a, -0.02, 0.015 * (a % 3)));  // scan - rest
+      }
+      fits.push_back(
+          anchor_fit(at_rest, scan, lengths[r], rig.rest_normal[r], rig.rest_centroid[r]));
+    }
+  }
+  LandmarkTransform at(const Vec3& p, double wi, double wj) const {
+    LandmarkTransform t = rig.at(p, wi, wj);
+    t.fits = &fits;
+    t.corrected = corrected;
+    t.blend.kappa = {{0.3, 0.2, 0.1, 0.05, 0.15, 0.1}, {0.25, 0.1, 0.2, 0.05, 0.2, 0.1}};
+    return t;
+  }
+};
+
+TEST_P(CoarseJacobians, LanteriFittedWithCorrection) {
+  const auto rest = random_configuration(GetParam());
+  const FittedRig rig(rest);
+  const Blocks b(moved(rest, GetParam() + 4));
+  const auto pa = rig.at(rest[2] + Vec3(0.1, -0.2, 0.05), 0.6, 0.3);
+  LanteriCost absolute(LanteriKind::Absolute, pa, {}, 0.8, &kWeight, kAnchors);
+  expect_same(absolute, *dynamic_cost(new LanteriAbsoluteResidual{pa, 0.8, &kWeight}, kAnchors, 3),
+              b);
+  const auto p1 = rig.at(rest[3], 0.8, 0.2), p2 = rig.at(rest[4], 0.1, 0.9);
+  LanteriCost distance(LanteriKind::RelativeDistance, p1, p2, 0.8, &kWeight, kAnchors);
+  expect_same(distance, *dynamic_cost(new LanteriDistanceResidual{p1, p2, &kWeight}, kAnchors, 1),
+              b);
+}
+
 // The fold guards: a hinge, zero (value and Jacobian) while the coarse mesh keeps its shape, and
 // the functor's derivative once it folds.
 TEST_P(CoarseJacobians, FoldGuards) {
