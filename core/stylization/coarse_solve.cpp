@@ -66,6 +66,14 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
     : abs_(abstraction), constraints_(std::move(constraints)), corrected_(std::move(corrected)) {
   const int K = abs_.graph.region_count;
   if (corrected_.empty()) corrected_ = abs_.region_anchors;
+  if (corrected_.size() != size_t(K))
+    throw std::invalid_argument("CoarseSolver: one list of corrected anchors per region");
+  for (int r = 0; r < K; ++r) {
+    const auto& own = abs_.region_anchors[size_t(r)];
+    const auto& all = corrected_[size_t(r)];
+    if (all.size() < own.size() || !std::equal(own.begin(), own.end(), all.begin()))
+      throw std::invalid_argument("CoarseSolver: a region's corrected anchors start with its own");
+  }
   const int A = int(abs_.anchor_vertex.size());
   input_x_.resize(size_t(3 * A));
   for (int a = 0; a < A; ++a)
@@ -307,7 +315,9 @@ void CoarseSolver::build() {
         anchor_length_[size_t(a)] / length_scale_});
     term_blocks_["vertex"].push_back(P.AddResidualBlock(cost, nullptr, block));
   }
-  // Lanteri constraints through T(p).
+  // Lanteri constraints through T(p). A correction may follow an anchor no active region has (the
+  // border of a region outside the solve, within another's band): it stays where it is.
+  std::vector<double*> unsolved;
   auto transform_for = [&](const LandmarkBlend& blend, std::map<int, int>& local,
                            std::vector<double*>& blocks) {
     LandmarkTransform t;
@@ -329,7 +339,10 @@ void CoarseSolver::build() {
       t.shapes.push_back(shape_for(r, local, blocks));
       t.corrected.emplace_back();
       auto index = block_indexer(local, blocks, x_);
-      for (int a : corrected_[size_t(r)]) t.corrected.back().push_back(index(a));
+      for (int a : corrected_[size_t(r)]) {
+        if (!P.HasParameterBlock(&x_[size_t(3 * a)])) unsolved.push_back(&x_[size_t(3 * a)]);
+        t.corrected.back().push_back(index(a));
+      }
     }
     return t;
   };
@@ -352,6 +365,8 @@ void CoarseSolver::build() {
         new LanteriCost(c.kind, ta, tb, length_scale_, &w_lanteri_, int(blocks.size())), nullptr,
         blocks));
   }
+  for (double* block : unsolved)
+    if (P.HasParameterBlock(block)) P.SetParameterBlockConstant(block);
 }
 
 void CoarseSolver::add_fold_guards() {

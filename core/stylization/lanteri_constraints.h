@@ -45,7 +45,8 @@ struct LandmarkBlend {
 struct LandmarkTransform {
   LandmarkBlend blend;
   std::vector<RegionShape> shapes;  // one per blend region, indexed into the residual's blocks
-  // Per blend region, the anchors its correction follows (its fit's scan order), as blocks.
+  // Per blend region, the anchors its correction follows (its fit's scan order), as blocks;
+  // needed with fits.
   std::vector<std::vector<int>> corrected;
   const std::vector<Vec3>* rest_normal = nullptr;
   const std::vector<Vec3>* rest_centroid = nullptr;
