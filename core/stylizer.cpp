@@ -217,7 +217,8 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   }
   std::vector<std::vector<int>> corrected(static_cast<size_t>(K));
   for (int r = 0; r < K; ++r) corrected[size_t(r)] = correction_->anchors(r);
-  solver_ = std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints), corrected);
+  solver_ =
+      std::make_unique<CoarseSolver>(*abstraction_, std::move(constraints), std::move(corrected));
   calibrate_exaggeration(V, labels, abstraction_options);
   transforms_.assign(size_t(K) + 1, Affine{});
   residuals_.resize(size_t(K));

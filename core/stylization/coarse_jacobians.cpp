@@ -235,7 +235,8 @@ void LanteriCost::fitted_transform(const LandmarkTransform& t, size_t i, const R
   const std::vector<int>& corrected = t.corrected[i];
   V3 s = V3::Zero(), k_sum = V3::Zero();
   for (size_t a = 0; a < m.beta.size(); ++a) s += m.beta[a] * at(x, shape.anchors[a]);
-  for (size_t a = 0; a < m.kappa.size(); ++a) k_sum += m.kappa[a] * at(x, corrected[size_t(a)]);
+  for (size_t a = 0; a < m.kappa.size(); ++a)
+    if (corrected[a] >= 0) k_sum += m.kappa[a] * at(x, corrected[a]);
   using Jet = ceres::Jet<double, 9>;
   Jet n[3], c[3], sj[3], kj[3], out[3];
   for (int k = 0; k < 3; ++k) {
@@ -256,7 +257,7 @@ void LanteriCost::fitted_transform(const LandmarkTransform& t, size_t i, const R
   for (size_t a = 0; a < m.beta.size(); ++a)
     (*dq)[size_t(shape.anchors[a])] += m.beta[a] * d.rightCols<3>();
   for (size_t a = 0; a < m.kappa.size(); ++a)
-    (*dq)[size_t(corrected[a])] += w * m.kappa[a] * M3::Identity();
+    if (corrected[a] >= 0) (*dq)[size_t(corrected[a])] += w * m.kappa[a] * M3::Identity();
 }
 
 bool LanteriCost::Evaluate(double const* const* x, double* r, double** J) const {

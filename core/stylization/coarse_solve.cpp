@@ -337,11 +337,20 @@ void CoarseSolver::build() {
       t.blend.weights.push_back(blend.weights[i]);
       t.blend.kappa.push_back(i < blend.kappa.size() ? blend.kappa[i] : std::vector<double>{});
       t.shapes.push_back(shape_for(r, local, blocks));
+      // Only the anchors the correction weighs at the point are blocks of the residual (at most
+      // AnchorCorrection::kTerms per vertex); the others get -1.
       t.corrected.emplace_back();
       auto index = block_indexer(local, blocks, x_);
-      for (int a : corrected_[size_t(r)]) {
-        if (!P.HasParameterBlock(&x_[size_t(3 * a)])) unsolved.push_back(&x_[size_t(3 * a)]);
-        t.corrected.back().push_back(index(a));
+      const auto& kappa = t.blend.kappa.back();
+      const auto& anchors = corrected_[size_t(r)];
+      for (size_t a = 0; a < anchors.size(); ++a) {
+        if (a >= kappa.size() || kappa[a] == 0.0) {
+          t.corrected.back().push_back(-1);
+          continue;
+        }
+        double* block = &x_[size_t(3 * anchors[a])];
+        if (!P.HasParameterBlock(block)) unsolved.push_back(block);
+        t.corrected.back().push_back(index(anchors[a]));
       }
     }
     return t;

@@ -45,8 +45,8 @@ struct LandmarkBlend {
 struct LandmarkTransform {
   LandmarkBlend blend;
   std::vector<RegionShape> shapes;  // one per blend region, indexed into the residual's blocks
-  // Per blend region, the anchors its correction follows (its fit's scan order), as blocks;
-  // needed with fits.
+  // Per blend region, the anchors its correction follows (its fit's scan order), as blocks (-1
+  // where the correction does not weigh that anchor at the point); needed with fits.
   std::vector<std::vector<int>> corrected;
   const std::vector<Vec3>* rest_normal = nullptr;
   const std::vector<Vec3>* rest_centroid = nullptr;
@@ -116,7 +116,8 @@ struct LandmarkTransform {
             s_sum[k] += T(m.beta[a]) * x[shapes[i].anchors[a]][k];
           }
         for (size_t a = 0; a < m.kappa.size(); ++a)
-          for (int k = 0; k < 3; ++k) k_sum[k] += T(m.kappa[a]) * x[corrected[i][a]][k];
+          if (corrected[i][a] >= 0)
+            for (int k = 0; k < 3; ++k) k_sum[k] += T(m.kappa[a]) * x[corrected[i][a]][k];
         fitted_point(n0d, m, n, c, s_sum, k_sum, q);
         for (int k = 0; k < 3; ++k) out[k] += T(blend.weights[i]) * q[k];
         continue;

@@ -131,6 +131,7 @@ AnchorCorrection::AnchorCorrection(const MatrixX3d& V, const MatrixX3i& F,
     verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
     auto& holds = held[size_t(r)];
     std::sort(holds.begin(), holds.end());
+    holds.erase(std::unique(holds.begin(), holds.end()), holds.end());
     auto& anchors = anchors_[size_t(r)];
     anchors = abs.region_anchors[size_t(r)];
     if (anchors.empty()) continue;  // a closed region on its own: nothing to correct
