@@ -139,6 +139,7 @@ void bind_stylizer(py::module_& m) {
                                d["blend"] = t.blend;
                                d["total"] = t.total;
                                d["unfold_passes"] = t.unfold_passes;
+                               d["patch_passes"] = t.patch_passes;
                                d["solved"] = s.last_update_solved();
                                d["smoothing_regions"] = s.last_smoothing_domains();
                                return d;

@@ -223,7 +223,6 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   transforms_.assign(size_t(K) + 1, Affine{});
   residuals_.resize(size_t(K));
   share_.assign(size_t(V.rows()), 1.0f);
-  region_scale_.assign(size_t(K), 1.0);
   for (int r = 0; r < K; ++r)
     residuals_[size_t(r)].setZero(Eigen::Index(correction_->anchors(r).size()), 3);
   out_.resize(V.rows(), 3);
@@ -243,6 +242,11 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
       }
     faces_ = watched_faces(V, F_);  // for unfold()
     F_ = landmark_faces.topRows(k);
+    for (const auto& [name, l] : measure_landmarks_)
+      if (l.face >= 0)
+        for (int c = 0; c < 3; ++c) landmark_vertices_.push_back(F_(l.face, c));
+      else if (l.vertex >= 0)
+        landmark_vertices_.push_back(l.vertex);
   }
   // Positions in float: the output is float32, so double input adds nothing to it.
   V_ = V.cast<float>();
@@ -458,8 +462,8 @@ Eigen::Vector3d Stylizer::blended(int v, bool corrected) const {
     // so the weights sum to 1 within 1e-16 and lambda_d = 0 gives the scan back bit for bit.
     const double w = double(q[s]) / SparseWeights::kScale;
     y += w * transforms_[size_t(r)](x);
-    if (corrected && r < K && share > 0 && region_scale_[size_t(r)] > 0)
-      correction_->add(v, r, residuals_[size_t(r)].data(), w * share * region_scale_[size_t(r)], y);
+    if (corrected && r < K && share > 0)
+      correction_->add(v, r, residuals_[size_t(r)].data(), w * share, y);
   }
   return y;
 }
@@ -508,15 +512,7 @@ double Stylizer::unfolding_share(int f) const {
   return lo;
 }
 
-std::vector<int> Stylizer::unfold(bool moved_only) {
-  // The anchor correction follows the coarse solution where it bends a region; where the coarse
-  // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. Each folded
-  // triangle's output is linear in the share of the correction it gets, so the share at which it
-  // keeps kKeptArea of its area is found on that line; around it the share drops to that (none
-  // under kFloor), fading back within fold_reach() (transfer/fold_relief.h). A triangle the blend
-  // of the region transforms folds by itself is not the correction's doing, and scaling it would
-  // not mend it. After a pass, only the faces it moved can fold.
-  constexpr double kFloor = 0.05;
+std::vector<std::pair<int, double>> Stylizer::folded_faces(bool moved_only) {
   const int nF = int(faces_.size());
   std::vector<std::pair<int, double>> folded;  // face, share at which it unfolds
 #pragma omp parallel for schedule(static)
@@ -525,12 +521,23 @@ std::vector<int> Stylizer::unfold(bool moved_only) {
     if (moved_only && !moved_[size_t(v[0])] && !moved_[size_t(v[1])] && !moved_[size_t(v[2])])
       continue;
     const double t = unfolding_share(f);
-    if (t < 0 || t >= 1) continue;
+    if (t >= 1 || (t < 0 && !flipped(f))) continue;
 #pragma omp critical(lanteri_unfold)
-    folded.push_back({f, t});
+    (t < 0 ? waiting_.push_back(f) : folded.push_back({f, t}));
   }
-  if (folded.empty()) return {};
   std::sort(folded.begin(), folded.end());  // in face order: the same output on every run
+  return folded;
+}
+
+bool Stylizer::flipped(int f) const {
+  const auto& v = faces_[size_t(f)];
+  const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
+  const Eigen::Vector3f now =
+      (out_.row(v[1]) - out_.row(v[0])).cross(out_.row(v[2]) - out_.row(v[0]));
+  return rest.dot(now) < 0;
+}
+
+std::vector<Fold> Stylizer::folds_of(const std::vector<std::pair<int, double>>& folded) const {
   std::vector<Fold> folds;
   for (const auto& [f, t] : folded) {
     const auto& v = faces_[size_t(f)];
@@ -542,35 +549,55 @@ std::vector<int> Stylizer::unfold(bool moved_only) {
                             [&](int r) { fold.regions.push_back(uint16_t(r)); });
     }
     fold.share = float(t);
+    fold.corners = v;
     folds.push_back(std::move(fold));
   }
-  relieved_ = true;
-  if (timings_.unfold_passes < kLocalPasses)
-    return relief_->relieve(V_, blend_weights_, abstraction_->graph.region_count, folds,
-                            float(fold_reach()), float(kFloor), share_);
-  return relieve_regions(folds, kFloor);
+  return folds;
 }
 
-std::vector<int> Stylizer::relieve_regions(const std::vector<Fold>& folds, double floor) {
-  // Each fold's regions take the fold's share of their whole correction (the least of their
-  // folds'), and every vertex that blends one of them is redone.
-  const int K = abstraction_->graph.region_count;
-  std::vector<double> least(size_t(K), 1.0);
-  for (const Fold& f : folds)
-    for (uint16_t r : f.regions) least[r] = std::min(least[r], double(f.share));
-  std::vector<char> hit(size_t(K), 0);
-  for (int r = 0; r < K; ++r) {
-    if (least[size_t(r)] >= 1.0 || region_scale_[size_t(r)] == 0.0) continue;
-    const double scaled = region_scale_[size_t(r)] * least[size_t(r)];
-    region_scale_[size_t(r)] = scaled < floor ? 0.0 : scaled;
-    hit[size_t(r)] = 1;
+std::vector<int> Stylizer::unfold(bool moved_only) {
+  // The anchor correction follows the coarse solution where it bends a region; where the coarse
+  // anchors crowd (an eyelid, a nostril) it can fold a few dense triangles over. Each folded
+  // triangle's output is linear in the share of the correction it gets, so the share at which it
+  // keeps kKeptArea of its area is found on that line; around it the share drops to that (none
+  // under kFloor), fading back within fold_reach() (transfer/fold_relief.h). A triangle the blend
+  // of the region transforms flips by itself is not the correction's doing, and lowering it would
+  // not mend it: it waits for patch_folds(). After a pass, only the faces it moved can fold.
+  constexpr double kFloor = 0.05;
+  const auto folded = folded_faces(moved_only);
+  if (folded.empty()) return {};
+  relieved_ = true;
+  return relief_->relieve(V_, blend_weights_, abstraction_->graph.region_count, folds_of(folded),
+                          float(fold_reach()), float(kFloor), share_);
+}
+
+std::vector<int> Stylizer::patch_folds(bool moved_only, bool checked) {
+  // What still folds after the reliefs (their rims, on a dense scan), and what the blend alone
+  // flips, takes a harmonic patch of the output's displacement (FoldRelief::patch), twice as wide
+  // at each pass. checked: the output is as the last check read it, so only the waiting faces.
+  auto folded = checked ? std::vector<std::pair<int, double>>{} : folded_faces(moved_only);
+  for (int f : waiting_)
+    if (flipped(f)) folded.push_back({f, 0.0});
+  waiting_.clear();
+  if (folded.empty()) return {};
+  std::sort(folded.begin(), folded.end());
+  folded.erase(std::unique(folded.begin(), folded.end(),
+                           [](const auto& a, const auto& b) { return a.first == b.first; }),
+               folded.end());
+  const double reach = kPatchReach * first_fold_reach() * double(1 << timings_.patch_passes);
+  std::vector<Fold> folds = folds_of(folded);
+  for (Fold& fold : folds) {
+    const auto& v = fold.corners;
+    const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
+    const Eigen::Vector3f now =
+        (out_.row(v[1]) - out_.row(v[0])).cross(out_.row(v[2]) - out_.row(v[0]));
+    const float kept = rest.dot(now) / std::max(rest.squaredNorm(), 1e-30f);  // of its area
+    fold.depth = std::clamp(1.0f - kept / float(kKeptArea), 0.0f, 1.0f);
   }
-  std::vector<int> moved;
-  for (int v = 0; v < int(V_.rows()); ++v) {
-    bool any = false;
-    for_each_blend_region(blend_weights_, v, K, [&](int r) { any = any || hit[size_t(r)]; });
-    if (any) moved.push_back(v);
-  }
+  std::vector<int> moved =
+      relief_->patch(V_, faces_, folds, float(reach), landmark_vertices_, out_);
+  moved_.assign(size_t(V_.rows()), 0);
+  for (int v : moved) moved_[size_t(v)] = 1;
   return moved;
 }
 
@@ -579,18 +606,19 @@ double Stylizer::fold_reach() const {
 }
 
 void Stylizer::settle_correction(bool cold, bool interactive) {
-  // Lower the correction around the folds until nothing folds (at most kPasses passes; the last
-  // is not checked again). The Lanteri constraints see the correction at their landmarks, so
-  // with them on, each of the first kSolves local passes that lowers it there, and the first
-  // regional one, is followed by a warm re-solve and a whole blend, which the next
-  // check then reads. Other passes redo only the vertices whose share they lowered, and their
-  // check only the faces those moved; a plain update re-solves once more at the end if they
-  // lowered it at a landmark. A drag's frame re-solves kSolves times at most. (Most reliefs stay
-  // clear of the landmarks: on the 375k head an update re-solved once per update when every fold
-  // scaled its regions' whole correction.)
-  constexpr int kPasses = 6, kSolves = 2, kRegionalSolves = 1;
+  // Lower the correction around the folds (at most kLocalPasses passes), then patch the output
+  // where it still folds (at most kPatchPasses; the last is not checked again). The Lanteri
+  // constraints see the correction at their landmarks, so with them on, each of the first
+  // kSolves passes that lowers it there is followed by a warm re-solve and a whole blend, which
+  // the next check then reads. Other passes redo only the vertices whose share they lowered, and
+  // their check only the faces those moved; a plain update re-solves once more before the patches
+  // if they lowered it at a landmark. A drag's frame re-solves kSolves times at most. The patches
+  // leave the landmarks' vertices be, so they need no solve. (Most reliefs stay clear of the
+  // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
+  // regions' whole correction.)
+  constexpr int kSolves = 2;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
-  int solves = 0, local_solves = 0;
+  int solves = 0;
   auto solve_again = [&] {
     if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
     const int iterations = last_solved_ ? last_solve_.iterations : 0;
@@ -602,18 +630,18 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
     refresh_transforms();
     blend();
   };
-  bool moved_only = false;
-  while (timings_.unfold_passes < kPasses) {
+  bool moved_only = false, checked = false;
+  waiting_.clear();
+  while (timings_.unfold_passes < kLocalPasses) {
     const std::vector<int> moved = unfold(moved_only);
-    if (moved.empty()) break;
+    if (moved.empty()) {
+      checked = true;
+      break;
+    }
     ++timings_.unfold_passes;
-    // A relief that leaves the landmarks' shares as they were leaves the solve as it was.
-    const bool local = timings_.unfold_passes <= kLocalPasses;  // the pass just made
-    // A drag's frame re-solves at most kSolves times in all (its finish redoes them).
-    if (resolve &&
-        (local || interactive ? solves < kSolves : solves - local_solves < kRegionalSolves) &&
-        solver_->set_correction_share(share_, region_scale_)) {
-      local_solves += local;
+    // A relief that leaves the landmarks' shares as they were leaves the solve as it was. A
+    // drag's frame re-solves at most kSolves times in all (its finish redoes them).
+    if (resolve && solves < kSolves && solver_->set_correction_share(share_)) {
       solve_again();
       moved_only = false;
     } else {
@@ -624,11 +652,19 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   // The passes after the last re-solve may have lowered the correction at a landmark: a plain
   // update solves once more with the shares as they ended, so that the Lanteri constraints hold
   // the output that is shown (the 375k head at lambda_d 2.9, after 2.3, with the fold guards at
-  // weight 30: 1.74 -> 0.69 %). Its output is not checked again, as the last pass's is not. A
-  // drag's frame leaves that to its finish. (Only after a pass that did not re-solve: with no pass
-  // at all, a face landmark's barycentric weights summing to 1 - 1e-16 read as a change.)
-  if (resolve && !interactive && moved_only && solver_->set_correction_share(share_, region_scale_))
+  // weight 30: 1.74 -> 0.69 %). A drag's frame leaves that to its finish. (Only after a pass that
+  // did not re-solve: with no pass at all, a face landmark's barycentric weights summing to
+  // 1 - 1e-16 read as a change.)
+  if (resolve && !interactive && moved_only && solver_->set_correction_share(share_)) {
     solve_again();
+    moved_only = checked = false;
+  }
+  // Then the output is patched where it still folds (the last patch is not checked again).
+  for (; timings_.patch_passes < kPatchPasses; ++timings_.patch_passes) {
+    if (patch_folds(moved_only, checked).empty()) break;
+    moved_only = true;
+    checked = false;
+  }
   if (solves == 0) scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
 }
 
@@ -658,8 +694,7 @@ const MatrixX3f& Stylizer::update(bool interactive) {
     // wherever a fold near a landmark moved (a smoothing update 2 -> 50 ms on the 30k head), but
     // a smoothing drag back to its start then ends with less correction than it began with.
     std::fill(share_.begin(), share_.end(), 1.0f);
-    std::fill(region_scale_.begin(), region_scale_.end(), 1.0);
-    solver_->set_correction_share({}, region_scale_);
+    solver_->set_correction_share({});
     relieved_ = false;
   }
   // The first solve (a one-shot result, the CLI's) and a drag's finish converge fully.

@@ -25,6 +25,7 @@ using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
   int unfold_passes = 0;  // times the correction was lowered around folds (Stylizer::unfold)
+  int patch_passes = 0;   // of those, the passes that patched the output around its folds
 };
 
 class Stylizer {
@@ -111,21 +112,25 @@ class Stylizer {
   std::vector<double> planarization() const;  // mu_r per region (override or global)
   void check_positions(const MatrixX3d& P) const;
   void blend(const std::vector<int>* only = nullptr);  // only: these vertices
-  // v's output: the blend of T_r plus (if corrected) the anchor correction, times share_[v] and
-  // each region's region_scale_.
+  // v's output: the blend of T_r plus (if corrected) the anchor correction times share_[v].
   Eigen::Vector3d blended(int v, bool corrected = true) const;
   // The share of its current correction at which faces_[f] keeps kKeptArea of its area (of the
   // rest's, or of what the blend of the region transforms alone leaves it where that is less): 1
   // if it keeps that now, -1 if the blend alone folds it.
   double unfolding_share(int f) const;
+  bool flipped(int f) const;  // faces_[f]'s output faces against its rest
+  // The faces that keep less than kKeptArea of their area, with their unfolding_share(), in face
+  // order; those the blend alone flips go to waiting_ (moved_only: only faces with a vertex the
+  // last incremental blend or patch moved).
+  std::vector<std::pair<int, double>> folded_faces(bool moved_only);
+  std::vector<Fold> folds_of(const std::vector<std::pair<int, double>>& folded) const;
   // A face is relieved before it folds, and by a share that grows from nothing as it shrinks
   // past a fifth of its area: the relief is continuous in the solution, so a drag and a direct
   // solve relieve alike. Relieving to 0.8 of the share at which a face unfolds (as before) jumped
   // from nothing to 0.8 as a face crossed zero area: a finished drag ended 0.57 % of the
   // diagonal from a direct solve on a 30k head, 0.04 % now (tests/python/test_stylizer.py).
   static constexpr double kKeptArea = 0.2;
-  // Lowers the correction's share around the folded faces and returns the vertices it lowered
-  // (moved_only: only faces with a vertex the last incremental blend moved are checked).
+  // Lowers the correction's share around the folded faces and returns the vertices it lowered.
   std::vector<int> unfold(bool moved_only);
   // How far around a fold the share of the correction drops: kFoldReach coarse edge lengths at
   // the first pass, twice that at the next ones. A narrow drop can fold its own rim: on a 30k
@@ -134,28 +139,35 @@ class Stylizer {
   // Doubling at every pass grew it to half the head by the fifth, and unfolding lost its
   // locality (a 30k head at planarize 0.5 took five passes, the last ones a single triangle's).
   static constexpr double kFoldReach = 0.3;
-  // Passes after the first kLocalPasses scale the folds' regions' whole correction instead: on
-  // the 375k head at lambda_d 2.9 (ears, eyelids) local reliefs kept finding new folds at their
-  // rims (692, 273, 51, 54, 44, 24 over six passes, 5 flipped faces left), where a region's
-  // correction scaled as a whole leaves none.
+  // After kLocalPasses reliefs, what still folds is patched: on the 375k head at lambda_d 2.9
+  // (ears, eyelids) local reliefs kept finding new folds at their rims (692, 273, 51, 54, 44, 24
+  // over six passes, 5 flipped faces left).
   static constexpr int kLocalPasses = 3;
-  std::vector<int> relieve_regions(const std::vector<Fold>& folds, double floor);
   double fold_reach() const;  // this pass's
+  // Patches the output where it still folds and returns the vertices it moved (FoldRelief::patch;
+  // checked: the output is as the last check found it, so only the waiting_ faces are read).
+  std::vector<int> patch_folds(bool moved_only, bool checked);
+  // A patch reaches kPatchReach first fold reaches past its fold at the first of at most
+  // kPatchPasses passes, twice as far at each next one.
+  static constexpr double kPatchReach = 0.25;
+  static constexpr int kPatchPasses = 3;
   // The first pass's reach, also the relief grid's cell.
   double first_fold_reach() const { return kFoldReach * solver_->mean_edge_length(); }
-  // Unfold passes; with the Lanteri constraints on, a pass that changes the correction at a
-  // landmark is followed by a re-solve and a whole blend (at most two local passes and one
-  // regional; two in all in a drag's frame). cold (the first update, a one-shot result such as
-  // the CLI's, and a drag's finish): a re-solve converges as fully as the first solve;
-  // interactive: it is capped like the update's own solve.
+  // Unfold passes, then patches; with the Lanteri constraints on, a pass that changes the
+  // correction at a landmark is followed by a re-solve and a whole blend (at most two). cold (the
+  // first update, a one-shot result such as the CLI's, and a drag's finish): a re-solve converges
+  // as fully as the first solve; interactive: it is capped like the update's own solve.
   void settle_correction(bool cold, bool interactive);
   // One solve, capped at kInteractiveIterations when interactive; clears settled_ when the cap
   // stopped it short.
   SolveReport solve_coarse(bool converge, bool interactive);
   std::vector<float> share_;  // per vertex, the share of the correction since the last solve
-  std::vector<double> region_scale_;  // per region, the share of its whole correction
-  bool relieved_ = false;             // some share_ or region_scale_ is under 1
-  std::vector<char> moved_;           // per vertex: redone by the last incremental blend
+  bool relieved_ = false;     // some share_ is under 1
+  std::vector<char> moved_;   // per vertex: redone by the last incremental blend or patch
+  std::vector<int> waiting_;  // faces the blend alone flips, for the next patch
+  // The vertices the landmarks sit on: a patch leaves them where the transfer puts them, which
+  // is where the Lanteri constraints measure them.
+  std::vector<int> landmark_vertices_;
   // Warm starts: the last solution with the whole correction (where each update's solve starts
   // from) and the last one with the scaled correction (where its re-solve starts from). Starting
   // both from the last result had each update undo the last one's scaling, then redo it.

@@ -99,7 +99,6 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   region_planarity_.assign(size_t(K), 1.0);
   region_mu_.assign(size_t(K), 0.0);
   correction_share_.assign(constraints_.size(), {1.0, 1.0});
-  correction_scale_.assign(size_t(K), 1.0);
   region_active_.assign(size_t(K), 0);
   std::vector<int> triangles(size_t(K), 0);
   for (int r : abs_.triangle_region) ++triangles[size_t(r)];
@@ -361,12 +360,10 @@ void CoarseSolver::build() {
     std::vector<double*> blocks;
     LandmarkTransform ta = transform_for(c.a, local, blocks);
     ta.correction_share = &correction_share_[k][0];
-    ta.correction_scale = &correction_scale_;
     LandmarkTransform tb;
     if (c.kind != LanteriKind::Absolute) {
       tb = transform_for(c.b, local, blocks);
       tb.correction_share = &correction_share_[k][1];
-      tb.correction_scale = &correction_scale_;
       if ((c.a.point - c.b.point).norm() <= 0) continue;
     }
     if (blocks.empty()) continue;
@@ -460,10 +457,7 @@ void CoarseSolver::set_region_planarity(int region, double factor) {
   region_planarity_[size_t(region)] = factor;
 }
 
-bool CoarseSolver::set_correction_share(const std::vector<float>& per_vertex,
-                                        const std::vector<double>& per_region) {
-  if (per_region.size() != correction_scale_.size())
-    throw InputError("internal: one correction scale per region is needed");
+bool CoarseSolver::set_correction_share(const std::vector<float>& per_vertex) {
   auto at = [&](const LandmarkBlend& b) {
     if (per_vertex.empty() || b.support.empty()) return 1.0;
     double share = 0;
@@ -471,12 +465,6 @@ bool CoarseSolver::set_correction_share(const std::vector<float>& per_vertex,
     return share;
   };
   bool changed = false;
-  for (size_t k = 0; k < constraints_.size(); ++k)
-    for (const LandmarkBlend* b : {&constraints_[k].a, &constraints_[k].b})
-      for (int r : b->regions)
-        changed = changed || (r >= 0 && size_t(r) < per_region.size() &&
-                              per_region[size_t(r)] != correction_scale_[size_t(r)]);
-  correction_scale_ = per_region;
   for (size_t k = 0; k < constraints_.size(); ++k) {
     const std::array<double, 2> share{at(constraints_[k].a), at(constraints_[k].b)};
     changed = changed || share != correction_share_[k];

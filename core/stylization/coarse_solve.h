@@ -118,11 +118,9 @@ class CoarseSolver {
   bool has_lanteri_constraints() const { return !constraints_.empty(); }
   // The share of the anchor correction the transfer applies at each mesh vertex
   // (Stylizer::unfold), which the Lanteri constraints see through T(p) at their landmarks
-  // (LandmarkBlend::support), times per region the share of its whole correction. Empty
-  // per_vertex: all of it everywhere. Returns whether a landmark's correction changed (if not,
-  // the solution stays what it was).
-  bool set_correction_share(const std::vector<float>& per_vertex,
-                            const std::vector<double>& per_region);
+  // (LandmarkBlend::support). Empty: all of it everywhere. Returns whether a landmark's
+  // correction changed (if not, the solution stays what it was).
+  bool set_correction_share(const std::vector<float>& per_vertex);
 
   // Solves the current weights from the last solution. Re-solves the rest state first when a
   // weight that shapes it changed. `converge`: to the tight tolerance of a solve from rest, as
@@ -197,7 +195,6 @@ class CoarseSolver {
   // Per constraint, the correction share at its landmarks a and b (Lanteri's T(p)); sized once,
   // as the constraints' transforms point into it.
   std::vector<std::array<double, 2>> correction_share_;
-  std::vector<double> correction_scale_;  // per region (Lanteri's T(p))
   bool rest_dirty_ = true;
   bool first_solve_ = true, cold_ = true;  // the next solve starts from rest
 

@@ -61,10 +61,8 @@ struct LandmarkTransform {
   // Bumped by the solver whenever the fits or the planarization change; the point motions are
   // cached until then (they depend on nothing else). Null: recomputed at every evaluation.
   const int* fits_version = nullptr;
-  // The share of the anchor correction the transfer applies at the point, and per region the
-  // share of its whole correction (null: all of it).
+  // The share of the anchor correction the transfer applies at the point (null: all of it).
   const double* correction_share = nullptr;
-  const std::vector<double>* correction_scale = nullptr;
   double eps2 = 0;
 
   // Region i's PointMotion at this landmark (needs fits).
@@ -74,8 +72,7 @@ struct LandmarkTransform {
       for (size_t k = 0; k < shapes.size(); ++k) {
         const int r = blend.regions[k];
         std::vector<double> kappa = k < blend.kappa.size() ? blend.kappa[k] : std::vector<double>{};
-        const double share = (correction_share ? *correction_share : 1.0) *
-                             (correction_scale ? (*correction_scale)[size_t(r)] : 1.0);
+        const double share = correction_share ? *correction_share : 1.0;
         for (double& x : kappa) x *= share;
         motions_.push_back(point_motion((*fits)[size_t(r)], planarized(r), kappa));
       }

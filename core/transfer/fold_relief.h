@@ -12,6 +12,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -24,6 +25,8 @@ struct Fold {
   float radius = 0;               // its corners' largest distance from the centre
   float share = 1;                // the share of its corners' present correction it keeps
   std::vector<uint16_t> regions;  // its corners' blend regions
+  std::array<int, 3> corners{};   // its vertices
+  float depth = 1;                // how much of a patch it takes (FoldRelief::patch)
 };
 
 class FoldRelief {
@@ -46,9 +49,25 @@ class FoldRelief {
   std::vector<int> relieve(const Points& V, const BlendWeights& weights, int regions,
                            const std::vector<Fold>& folds, float reach, float floor,
                            std::vector<float>& share) const;
+  // Where the reliefs leave a fold (on a dense scan their rims keep folding new triangles), the
+  // output's displacement from V around it is made harmonic: over the watched `faces` whose
+  // corners all lie within the fold's radius + reach, the cotangent Laplace equation with the
+  // displacement as it is on the patch's rim. Only patches that hold a fold are solved. A small
+  // patch of smooth displacement does not fold, and the anchors outside it keep the coarse
+  // motion exactly. Each vertex moves from its output to the patch's by the largest
+  // fold.depth h(d / reach) of the folds that reach it (d and h as in relieve()), so a patch
+  // grows from nothing as its fold shrinks. Writes the patches' inner vertices into `out` and
+  // returns them.
+  // `kept` vertices stay where they are (on the rim).
+  std::vector<int> patch(const Points& V, const std::vector<std::array<int, 3>>& faces,
+                         const std::vector<Fold>& folds, float reach, const std::vector<int>& kept,
+                         Points& out) const;
   size_t bytes() const;
 
  private:
+  // Calls fn(v) for each vertex within `radius` of `centre`.
+  template <class Fn>
+  void near(const Points& V, const Eigen::Vector3f& centre, float radius, Fn&& fn) const;
   uint64_t key(int x, int y, int z) const;
   Eigen::Vector3i cell_of(const Eigen::Vector3f& p) const;
   float cell_ = 1;

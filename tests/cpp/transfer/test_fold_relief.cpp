@@ -1,4 +1,5 @@
-// transfer/fold_relief.h: the share of the anchor correction drops around a fold, and only there.
+// transfer/fold_relief.h: the share of the anchor correction drops around a fold, and only there;
+// what still folds takes a harmonic patch of the output's displacement, and only there.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -34,6 +35,7 @@ Fold fold_at(const MatrixX3f& V, int i, int j, float share, std::vector<uint16_t
   for (int v : {a, b, c}) f.radius = std::max(f.radius, (V.row(v).transpose() - f.centre).norm());
   f.share = share;
   f.regions = std::move(regions);
+  f.corners = {a, b, c};
   return f;
 }
 
@@ -157,6 +159,105 @@ TEST(FoldRelief, FoldsMultiplyAndASmallShareBecomesNone) {
   EXPECT_TRUE(
       relief.relieve(V, w, 2, {fold_at(V, 10, 10, 0.5f, {0, 1})}, 0.0f, 0.05f, share).empty());
   EXPECT_EQ(share, before);
+}
+
+// The grid's faces as the Stylizer watches them.
+std::vector<std::array<int, 3>> watched(const MatrixX3i& F) {
+  std::vector<std::array<int, 3>> out;
+  for (int f = 0; f < int(F.rows()); ++f) out.push_back({F(f, 0), F(f, 1), F(f, 2)});
+  return out;
+}
+
+// An output that moves the grid by a linear map, with vertex (10, 10) pushed 3 cells along +x:
+// the faces around it fold over.
+struct PushedGrid {
+  test::NamedMesh mesh = test::grid(kN);
+  MatrixX3f V = mesh.V.cast<float>();
+  MatrixX3f moved;
+  int pushed = test::grid_vertex(kN, 10, 10);
+  PushedGrid() {
+    moved = V;
+    for (int v = 0; v < int(V.rows()); ++v) moved.row(v) += linear(V.row(v));
+    moved(pushed, 0) += 3.0f;
+  }
+  static Eigen::RowVector3f linear(const Eigen::RowVector3f& x) {
+    return {0.1f * x[0] + 0.05f * x[1], -0.03f * x[0], 0.02f * x[0] + 0.04f * x[1]};
+  }
+  int flipped(const MatrixX3f& P) const {
+    int n = 0;
+    for (int f = 0; f < int(mesh.F.rows()); ++f) {
+      const auto a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
+      const Eigen::Vector3f r = (V.row(b) - V.row(a)).cross(V.row(c) - V.row(a));
+      const Eigen::Vector3f p = (P.row(b) - P.row(a)).cross(P.row(c) - P.row(a));
+      n += r.dot(p) < 0;
+    }
+    return n;
+  }
+};
+
+TEST(FoldPatch, APatchUnfoldsTheFoldAndLeavesTheRestWhereItWas) {
+  PushedGrid g;
+  ASSERT_GT(g.flipped(g.moved), 0);
+  const Fold fold = fold_at(g.V, 10, 10, 0.0f, {0});  // a face of the pushed vertex
+  const float reach = 3.0f;
+  MatrixX3f out = g.moved;
+  const std::vector<int> changed =
+      FoldRelief(g.V, reach).patch(g.V, watched(g.mesh.F), {fold}, reach, {}, out);
+  EXPECT_EQ(g.flipped(out), 0);
+  EXPECT_GT(changed.size(), 10u);
+  // The cotangent Laplacian of a flat grid keeps linear functions: the patch gives the pushed
+  // vertex back the linear map's displacement.
+  EXPECT_LT((out.row(g.pushed) - g.V.row(g.pushed) - PushedGrid::linear(g.V.row(g.pushed))).norm(),
+            1e-4f);
+  for (int v = 0; v < int(g.V.rows()); ++v) {
+    const float d = (g.V.row(v).transpose() - fold.centre).norm() - fold.radius;
+    const bool listed = std::find(changed.begin(), changed.end(), v) != changed.end();
+    if (d >= reach) {  // outside the ball: untouched, and not listed
+      EXPECT_EQ(out.row(v), g.moved.row(v)) << "vertex " << v;
+      EXPECT_FALSE(listed) << "vertex " << v;
+    } else if (!listed) {
+      EXPECT_EQ(out.row(v), g.moved.row(v)) << "vertex " << v << " is not listed but moved";
+    }
+  }
+}
+
+TEST(FoldPatch, APatchGrowsWithItsFoldsDepth) {
+  // Depth 0 (a face that still keeps a fifth of its area): nothing moves; depth 1/2: the fold's
+  // own corners move half way to the patch, so a patch grows from nothing as its fold shrinks.
+  PushedGrid g;
+  Fold fold = fold_at(g.V, 10, 10, 0.0f, {0});
+  const FoldRelief relief(g.V, 3.0f);
+  const Eigen::RowVector3f want = g.V.row(g.pushed) + PushedGrid::linear(g.V.row(g.pushed));
+  fold.depth = 0.0f;
+  MatrixX3f out = g.moved;
+  relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {}, out);
+  EXPECT_EQ(out, g.moved);
+  fold.depth = 0.5f;
+  relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {}, out);
+  EXPECT_LT((out.row(g.pushed) - 0.5f * (want + g.moved.row(g.pushed))).norm(), 1e-4f);
+}
+
+TEST(FoldPatch, KeptVerticesStayAndAHoleInsideIsNoRim) {
+  PushedGrid g;
+  const Fold fold = fold_at(g.V, 10, 10, 0.0f, {0});
+  const FoldRelief relief(g.V, 3.0f);
+  // A kept vertex (a landmark's) stays where the output put it: the pushed one, here.
+  MatrixX3f out = g.moved;
+  relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {g.pushed}, out);
+  EXPECT_EQ(out.row(g.pushed), g.moved.row(g.pushed));
+  // Faces the Stylizer does not watch (needles) leave holes: the edges around them are no rim
+  // (further in than an edge and a half from the ball's surface), so a fold whose corners touch
+  // one is still mended.
+  std::vector<std::array<int, 3>> faces = watched(g.mesh.F), holed;
+  const int hole = test::grid_vertex(kN, 9, 10);
+  for (const auto& t : faces)
+    if (t[0] != hole && t[1] != hole && t[2] != hole) holed.push_back(t);
+  out = g.moved;
+  relief.patch(g.V, holed, {fold}, 6.0f, {}, out);
+  EXPECT_EQ(g.flipped(out), 0);
+  // Off the linear map by 2 % of the push (the hole's free edge bends the harmonic field).
+  EXPECT_LT((out.row(g.pushed) - g.V.row(g.pushed) - PushedGrid::linear(g.V.row(g.pushed))).norm(),
+            0.1f);
 }
 
 }  // namespace
