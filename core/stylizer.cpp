@@ -571,34 +571,49 @@ std::vector<int> Stylizer::unfold(bool moved_only) {
                           float(fold_reach()), float(kFloor), share_);
 }
 
-std::vector<int> Stylizer::patch_folds(bool moved_only, bool checked) {
+bool Stylizer::patch_folds(bool moved_only, bool checked) {
   // What still folds after the reliefs (their rims, on a dense scan), and what the blend alone
-  // flips, takes a harmonic patch of the output's displacement (FoldRelief::patch), twice as wide
-  // at each pass. checked: the output is as the last check read it, so only the waiting faces.
-  auto folded = checked ? std::vector<std::pair<int, double>>{} : folded_faces(moved_only);
-  for (int f : waiting_)
-    if (flipped(f)) folded.push_back({f, 0.0});
-  waiting_.clear();
-  if (folded.empty()) return {};
-  std::sort(folded.begin(), folded.end());
-  folded.erase(std::unique(folded.begin(), folded.end(),
-                           [](const auto& a, const auto& b) { return a.first == b.first; }),
-               folded.end());
-  const double reach = kPatchReach * first_fold_reach() * double(1 << timings_.patch_passes);
-  std::vector<Fold> folds = folds_of(folded);
-  for (Fold& fold : folds) {
-    const auto& v = fold.corners;
-    const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
-    const Eigen::Vector3f now =
-        (out_.row(v[1]) - out_.row(v[0])).cross(out_.row(v[2]) - out_.row(v[0]));
-    const float kept = rest.dot(now) / std::max(rest.squaredNorm(), 1e-30f);  // of its area
-    fold.depth = std::clamp(1.0f - kept / float(kKeptArea), 0.0f, 1.0f);
+  // flips, takes a harmonic patch (FoldRelief::patch), twice as wide after the first pass: of the
+  // anchor correction where that folds (the displacement from the blend alone), of the displacement
+  // from the scan where the blend alone flips. checked: the output is as the last check read it, so
+  // only the waiting faces. The folds wait for the next pass's check too, which a patch that could
+  // not reach them would not make.
+  auto correction = checked ? std::vector<std::pair<int, double>>{} : folded_faces(moved_only);
+  std::vector<std::pair<int, double>> alone;
+  for (int f : waiting_) {
+    const double t = unfolding_share(f);
+    if (t >= 0 && t < 1)
+      correction.push_back({f, t});
+    else if (t < 0 && flipped(f))
+      alone.push_back({f, 0.0});
   }
-  std::vector<int> moved =
-      relief_->patch(V_, faces_, folds, float(reach), landmark_vertices_, out_);
+  waiting_.clear();
+  if (correction.empty() && alone.empty()) return false;
+  const double reach = kPatchReach * first_fold_reach() * (timings_.patch_passes ? 2.0 : 1.0);
   moved_.assign(size_t(V_.rows()), 0);
-  for (int v : moved) moved_[size_t(v)] = 1;
-  return moved;
+  for (auto* folded : {&correction, &alone}) {
+    std::sort(folded->begin(), folded->end());
+    folded->erase(std::unique(folded->begin(), folded->end(),
+                              [](const auto& a, const auto& b) { return a.first == b.first; }),
+                  folded->end());
+    std::vector<Fold> folds = folds_of(*folded);
+    for (Fold& fold : folds) {
+      const auto& v = fold.corners;
+      const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
+      const Eigen::Vector3f now =
+          (out_.row(v[1]) - out_.row(v[0])).cross(out_.row(v[2]) - out_.row(v[0]));
+      const float kept = rest.dot(now) / std::max(rest.squaredNorm(), 1e-30f);  // of its area
+      fold.depth = std::clamp(1.0f - kept / float(kKeptArea), 0.0f, 1.0f);
+    }
+    std::function<Eigen::RowVector3f(int)> transforms_alone;
+    if (folded == &correction)
+      transforms_alone = [&](int v) { return Eigen::RowVector3f(blended(v, false).cast<float>()); };
+    for (int v : relief_->patch(V_, faces_, folds, float(reach), landmark_vertices_, out_,
+                                transforms_alone))
+      moved_[size_t(v)] = 1;
+    for (const auto& [f, t] : *folded) waiting_.push_back(f);
+  }
+  return true;
 }
 
 double Stylizer::fold_reach() const {
@@ -613,7 +628,8 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   // the next check then reads. Other passes redo only the vertices whose share they lowered, and
   // their check only the faces those moved; a plain update re-solves once more before the patches
   // if they lowered it at a landmark. A drag's frame re-solves kSolves times at most. The patches
-  // leave the landmarks' vertices be, so they need no solve. (Most reliefs stay clear of the
+  // leave the landmarks' vertices be (but where a landmark's own triangle folds), so they need no
+  // solve. (Most reliefs stay clear of the
   // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
   // regions' whole correction.)
   constexpr int kSolves = 2;
@@ -661,7 +677,7 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   }
   // Then the output is patched where it still folds (the last patch is not checked again).
   for (; timings_.patch_passes < kPatchPasses; ++timings_.patch_passes) {
-    if (patch_folds(moved_only, checked).empty()) break;
+    if (!patch_folds(moved_only, checked)) break;  // nothing folds
     moved_only = true;
     checked = false;
   }

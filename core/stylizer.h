@@ -25,7 +25,7 @@ using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
   int unfold_passes = 0;  // times the correction was lowered around folds (Stylizer::unfold)
-  int patch_passes = 0;   // of those, the passes that patched the output around its folds
+  int patch_passes = 0;   // then, the passes that patched the output around its folds
 };
 
 class Stylizer {
@@ -144,11 +144,14 @@ class Stylizer {
   // over six passes, 5 flipped faces left).
   static constexpr int kLocalPasses = 3;
   double fold_reach() const;  // this pass's
-  // Patches the output where it still folds and returns the vertices it moved (FoldRelief::patch;
-  // checked: the output is as the last check found it, so only the waiting_ faces are read).
-  std::vector<int> patch_folds(bool moved_only, bool checked);
+  // Patches the output where it still folds (FoldRelief::patch), marks the vertices it moved in
+  // moved_, and returns whether anything folded (checked: the output is as the last check found
+  // it, so only the waiting_ faces are read).
+  bool patch_folds(bool moved_only, bool checked);
   // A patch reaches kPatchReach first fold reaches past its fold at the first of at most
-  // kPatchPasses passes, twice as far at each next one.
+  // kPatchPasses passes, twice as far at the next ones. Four times as far at the third pass
+  // smoothed a fully planarized 30k head's planes (flatness 1.48 -> 2.10 mm; 1.69 now), and
+  // two passes left 280 flips on another under planar-study (47 now).
   static constexpr double kPatchReach = 0.25;
   static constexpr int kPatchPasses = 3;
   // The first pass's reach, also the relief grid's cell.

@@ -138,28 +138,26 @@ void FoldRelief::near(const Points& V, const Eigen::Vector3f& centre, float radi
 
 std::vector<int> FoldRelief::patch(const Points& V, const std::vector<std::array<int, 3>>& faces,
                                    const std::vector<Fold>& folds, float reach,
-                                   const std::vector<int>& kept, Points& out) const {
+                                   const std::vector<int>& kept, Points& out,
+                                   const std::function<Eigen::RowVector3f(int)>& reference) const {
   if (folds.empty() || !(reach > 0)) return {};
-  // The vertices near a fold, numbered as found, and how far inside the nearest ball each lies.
+  // The vertices near a fold, numbered as found, and how much of the patch each takes.
   std::vector<int> local(size_t(V.rows()), -1), vertices;
-  std::vector<float> depth, amount;  // depth: how far inside its nearest ball; amount: of the patch
+  std::vector<float> amount;
   for (const Fold& f : folds) {
-    const float radius = f.radius + reach;
+    const float r = std::max(reach, 2 * f.radius), radius = f.radius + r;
     near(V, f.centre, radius, [&](int v) {
-      const float distance = (V.row(v).transpose() - f.centre).norm();
-      const float u = std::max(distance - f.radius, 0.0f) / reach, h = (1 - u * u) * (1 - u * u);
+      const float u = std::max((V.row(v).transpose() - f.centre).norm() - f.radius, 0.0f) / r;
       if (local[size_t(v)] < 0) {
         local[size_t(v)] = int(vertices.size());
         vertices.push_back(v);
-        depth.push_back(-1e30f);
         amount.push_back(0);
       }
-      const size_t i = size_t(local[size_t(v)]);
-      depth[i] = std::max(depth[i], radius - distance);
-      amount[i] = std::max(amount[i], f.depth * h);
+      float& a = amount[size_t(local[size_t(v)])];
+      a = std::max(a, f.depth * (1 - u * u) * (1 - u * u));
     });
   }
-  // The watched faces among them, in connected pieces; only the pieces that hold a fold.
+  // The watched faces inside, in connected pieces; the rim: the corners of those reaching out.
   const int n = int(vertices.size());
   std::vector<int> parent(static_cast<size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
@@ -167,74 +165,77 @@ std::vector<int> FoldRelief::patch(const Points& V, const std::vector<std::array
     while (parent[size_t(i)] != i) i = parent[size_t(i)] = parent[size_t(parent[size_t(i)])];
     return i;
   };
+  constexpr int kOut = -2, kRim = -1;  // else the vertex's row in the solve
+  std::vector<int> row(static_cast<size_t>(n), kOut);
   std::vector<std::array<int, 3>> inside;
   for (const auto& t : faces) {
     const std::array<int, 3> l{local[size_t(t[0])], local[size_t(t[1])], local[size_t(t[2])]};
-    if (l[0] < 0 || l[1] < 0 || l[2] < 0) continue;
-    inside.push_back(l);
-    parent[size_t(root(l[1]))] = root(l[0]);
-    parent[size_t(root(l[2]))] = root(l[0]);
+    const int in = (l[0] >= 0) + (l[1] >= 0) + (l[2] >= 0);
+    if (in == 3) {
+      inside.push_back(l);
+      parent[size_t(root(l[1]))] = root(l[0]);
+      parent[size_t(root(l[2]))] = root(l[0]);
+    } else if (in > 0) {
+      for (int c : l)
+        if (c >= 0) row[size_t(c)] = kRim;
+    }
   }
-  std::vector<char> folded(static_cast<size_t>(n), 0);
+  std::vector<char> corner(static_cast<size_t>(n), 0), folded(static_cast<size_t>(n), 0);
+  for (const Fold& f : folds)
+    for (int c : f.corners)
+      if (local[size_t(c)] >= 0) corner[size_t(local[size_t(c)])] = 1;
   for (const Fold& f : folds)
     if (local[size_t(f.corners[0])] >= 0) folded[size_t(root(local[size_t(f.corners[0])]))] = 1;
-  std::vector<std::pair<int, int>> edges;
+  for (int v : kept)
+    if (local[size_t(v)] >= 0 && !corner[size_t(local[size_t(v)])])
+      row[size_t(local[size_t(v)])] = kRim;
+  std::vector<char> rimmed(static_cast<size_t>(n), 0);  // per piece
+  for (const auto& l : inside)
+    for (int c : l)
+      if (row[size_t(c)] == kRim) rimmed[size_t(root(c))] = 1;
+  // The pieces to solve: their faces, and their inner vertices with something of a patch.
   MatrixX3i F(Eigen::Index(inside.size()), 3);
   int m = 0;
+  std::vector<int> inner;  // local ids
   for (const auto& l : inside) {
-    if (!folded[size_t(root(l[0]))]) continue;
+    const int p = root(l[0]);
+    if (!folded[size_t(p)] || !rimmed[size_t(p)]) continue;
     for (int k = 0; k < 3; ++k) {
       F(m, k) = l[size_t(k)];
-      edges.push_back(std::minmax(l[size_t(k)], l[size_t(k + 1) % 3]));
+      if (row[size_t(l[size_t(k)])] == kOut) {
+        row[size_t(l[size_t(k)])] = int(inner.size());
+        inner.push_back(l[size_t(k)]);
+      }
     }
     ++m;
   }
+  if (inner.empty()) return {};
   F.conservativeResize(m, 3);
-  std::sort(edges.begin(), edges.end());
-  // The rim: the corners of the edges one patch face alone has where the ball's surface cuts the
-  // mesh (within an edge length and a half of it). Such edges further in border a face that is
-  // not watched (a noise needle), or the mesh's own boundary: their corners are solved too (a
-  // fold among needles has all its corners on their edges).
-  constexpr int kOut = -2, kRim = -1, kInner = -3;
-  std::vector<int> row(static_cast<size_t>(n), kOut);
-  std::vector<char> rimmed(static_cast<size_t>(n), 0);  // per piece: it has a rim to solve from
-  for (size_t i = 0; i < edges.size(); ++i) {
-    const auto [a, b] = edges[i];
-    const bool single =
-        (i == 0 || edges[i] != edges[i - 1]) && (i + 1 == edges.size() || edges[i] != edges[i + 1]);
-    const float length = (V.row(vertices[size_t(a)]) - V.row(vertices[size_t(b)])).norm();
-    if (single && std::min(depth[size_t(a)], depth[size_t(b)]) < 1.5f * length) {
-      row[size_t(a)] = row[size_t(b)] = kRim;
-      rimmed[size_t(root(a))] = 1;
-    }
-  }
-  for (int v : kept)
-    if (local[size_t(v)] >= 0) row[size_t(local[size_t(v)])] = kRim;
-  std::vector<int> moved;
-  for (const auto& e : edges)
-    for (int v : {e.first, e.second})
-      if (row[size_t(v)] == kOut && rimmed[size_t(root(v))]) {
-        row[size_t(v)] = kInner;
-        moved.push_back(v);
-      }
-  std::sort(moved.begin(), moved.end());
-  moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
-  for (size_t i = 0; i < moved.size(); ++i) row[size_t(moved[i])] = int(i);
-  if (moved.empty()) return {};
   MatrixX3d X(n, 3);
   for (int v = 0; v < n; ++v) X.row(v) = V.row(vertices[size_t(v)]).cast<double>();
+  Points base(n, 3);  // where the displacement is taken from
+  for (int v = 0; v < n; ++v) {
+    const int g = vertices[size_t(v)];
+    base.row(v) = reference && row[size_t(v)] != kOut ? reference(g) : Eigen::RowVector3f(V.row(g));
+  }
   std::vector<int> all(static_cast<size_t>(m));
   std::iota(all.begin(), all.end(), 0);
-  const Eigen::MatrixXd D = harmonic_extension(X, F, all, row, int(moved.size()), 3,
-                                               [&](int v, Eigen::Ref<Eigen::RowVectorXd> d) {
-                                                 const int g = vertices[size_t(v)];
-                                                 d = (out.row(g) - V.row(g)).cast<double>();
-                                               });
-  for (size_t i = 0; i < moved.size(); ++i) {
-    const int g = vertices[size_t(moved[i])];
-    const Eigen::RowVector3f patched = V.row(g) + D.row(Eigen::Index(i)).cast<float>();
-    out.row(g) += amount[size_t(moved[i])] * (patched - out.row(g));
-    moved[i] = g;
+  bool solved = true;
+  const Eigen::MatrixXd D = harmonic_extension(
+      X, F, all, row, int(inner.size()), 3,
+      [&](int v, Eigen::Ref<Eigen::RowVectorXd> d) {
+        d = (out.row(vertices[size_t(v)]) - base.row(v)).cast<double>();
+      },
+      &solved);
+  if (!solved) return {};
+  std::vector<int> moved;
+  for (size_t i = 0; i < inner.size(); ++i) {
+    const float a = amount[size_t(inner[i])];
+    if (!(a > 0)) continue;
+    const int g = vertices[size_t(inner[i])];
+    const Eigen::RowVector3f patched = base.row(inner[i]) + D.row(Eigen::Index(i)).cast<float>();
+    out.row(g) += a * (patched - out.row(g));
+    moved.push_back(g);
   }
   return moved;
 }

@@ -6,14 +6,16 @@
 // around the fold alone, fading back to the whole correction within a reach of it (a fraction of
 // the coarse edge length), so the anchors away from it still land where the coarse solve puts
 // them. Scaling the folding regions' whole correction instead (as before) left the output 20 % off
-// the anchors' motion at the median border anchor of a 30k head; 3 % with no scaling at all. (The
-// Stylizer still falls back on that after a few local passes, where reliefs keep finding new
-// folds at their rims: Stylizer::kLocalPasses.)
+// the anchors' motion at the median border anchor of a 30k head; 3 % with no scaling at all.
+// Where reliefs keep finding new folds at their rims (a dense scan), what still folds after a few
+// passes is patched instead: the output's displacement made harmonic around it (patch();
+// Stylizer::kLocalPasses).
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "transfer/skinning_pyramid.h"
@@ -50,18 +52,26 @@ class FoldRelief {
                            const std::vector<Fold>& folds, float reach, float floor,
                            std::vector<float>& share) const;
   // Where the reliefs leave a fold (on a dense scan their rims keep folding new triangles), the
-  // output's displacement from V around it is made harmonic: over the watched `faces` whose
-  // corners all lie within the fold's radius + reach, the cotangent Laplace equation with the
-  // displacement as it is on the patch's rim. Only patches that hold a fold are solved. A small
+  // output's displacement from `reference` (V where null) around it is made harmonic: the
+  // Stylizer passes the blend of the region transforms alone, so that a patch smooths the
+  // anchor correction, which folds, and keeps the planarization, which a displacement from V
+  // would smooth away too (a 30k head planarized fully: 1.48 mm of flatness, 2.20 with one).
+  // Over the watched `faces` whose
+  // corners all lie within the fold's radius + reach (the reach at least twice the fold's radius,
+  // so that its corners' rings are inside), the cotangent Laplace equation with the displacement
+  // as it is on the patch's rim: the corners of watched faces that reach out of the ball. Holes
+  // inside (faces not watched, the mesh's own boundary) are free edges. Only pieces that hold a
+  // fold and touch the rim are solved, and a piece whose solve fails is left as it was. A small
   // patch of smooth displacement does not fold, and the anchors outside it keep the coarse
   // motion exactly. Each vertex moves from its output to the patch's by the largest
   // fold.depth h(d / reach) of the folds that reach it (d and h as in relieve()), so a patch
-  // grows from nothing as its fold shrinks. Writes the patches' inner vertices into `out` and
-  // returns them.
-  // `kept` vertices stay where they are (on the rim).
+  // grows from nothing as its fold shrinks. `kept` vertices stay where they are, but for the
+  // folds' own corners (a fold would stay). Writes the vertices it moves into `out` and returns
+  // them.
   std::vector<int> patch(const Points& V, const std::vector<std::array<int, 3>>& faces,
                          const std::vector<Fold>& folds, float reach, const std::vector<int>& kept,
-                         Points& out) const;
+                         Points& out,
+                         const std::function<Eigen::RowVector3f(int)>& reference = {}) const;
   size_t bytes() const;
 
  private:

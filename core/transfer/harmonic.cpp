@@ -21,7 +21,8 @@ std::array<double, 3> half_cotangents(const MatrixX3d& V, const MatrixX3i& F, in
 Eigen::MatrixXd harmonic_extension(
     const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& faces,
     const std::vector<int>& local, int interior_count, int columns,
-    const std::function<void(int, Eigen::Ref<Eigen::RowVectorXd>)>& boundary) {
+    const std::function<void(int, Eigen::Ref<Eigen::RowVectorXd>)>& boundary, bool* solved) {
+  if (solved) *solved = true;
   const int n = interior_count;
   if (n == 0 || columns == 0) return Eigen::MatrixXd::Zero(n, columns);
   std::vector<Eigen::Triplet<double>> ii;
@@ -53,8 +54,12 @@ Eigen::MatrixXd harmonic_extension(
   Eigen::SparseMatrix<double> L(n, n);
   L.setFromTriplets(ii.begin(), ii.end());
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(L);
-  if (solver.info() != Eigen::Success) return Eigen::MatrixXd::Zero(n, columns);
+  if (solver.info() != Eigen::Success) {
+    if (solved) *solved = false;
+    return Eigen::MatrixXd::Zero(n, columns);
+  }
   Eigen::MatrixXd x = solver.solve(rhs);
+  if (solved) *solved = x.allFinite();
   return x.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; });
 }
 

@@ -20,10 +20,11 @@ std::array<double, 3> half_cotangents(const MatrixX3d& V, const MatrixX3i& F, in
 // Solves L_II X = -L_IB X_B over `faces`: `local` maps each mesh vertex of the domain to its
 // interior row (>= 0) or marks it a boundary vertex (< 0); `boundary(v, row)` writes boundary
 // vertex v's values (one per column). Returns #interior by `columns` values, zero where the solve
-// fails.
+// fails (and then *solved, if given, is false).
 Eigen::MatrixXd harmonic_extension(
     const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& faces,
     const std::vector<int>& local, int interior_count, int columns,
-    const std::function<void(int, Eigen::Ref<Eigen::RowVectorXd>)>& boundary);
+    const std::function<void(int, Eigen::Ref<Eigen::RowVectorXd>)>& boundary,
+    bool* solved = nullptr);
 
 }  // namespace lanteri

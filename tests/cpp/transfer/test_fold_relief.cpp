@@ -221,6 +221,17 @@ TEST(FoldPatch, APatchUnfoldsTheFoldAndLeavesTheRestWhereItWas) {
   }
 }
 
+TEST(FoldPatch, AReachUnderAnEdgeStillTakesTheFoldsRings) {
+  // The reach is at least twice the fold's radius: with a tenth of an edge, the pushed vertex's
+  // ring would all be rim, and nothing could move.
+  PushedGrid g;
+  MatrixX3f out = g.moved;
+  const auto changed = FoldRelief(g.V, 3.0f).patch(
+      g.V, watched(g.mesh.F), {fold_at(g.V, 10, 10, 0.0f, {0})}, 0.1f, {}, out);
+  EXPECT_FALSE(changed.empty());
+  EXPECT_EQ(g.flipped(out), 0);
+}
+
 TEST(FoldPatch, APatchGrowsWithItsFoldsDepth) {
   // Depth 0 (a face that still keeps a fifth of its area): nothing moves; depth 1/2: the fold's
   // own corners move half way to the patch, so a patch grows from nothing as its fold shrinks.
@@ -230,7 +241,7 @@ TEST(FoldPatch, APatchGrowsWithItsFoldsDepth) {
   const Eigen::RowVector3f want = g.V.row(g.pushed) + PushedGrid::linear(g.V.row(g.pushed));
   fold.depth = 0.0f;
   MatrixX3f out = g.moved;
-  relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {}, out);
+  EXPECT_TRUE(relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {}, out).empty());
   EXPECT_EQ(out, g.moved);
   fold.depth = 0.5f;
   relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {}, out);
@@ -241,10 +252,17 @@ TEST(FoldPatch, KeptVerticesStayAndAHoleInsideIsNoRim) {
   PushedGrid g;
   const Fold fold = fold_at(g.V, 10, 10, 0.0f, {0});
   const FoldRelief relief(g.V, 3.0f);
-  // A kept vertex (a landmark's) stays where the output put it: the pushed one, here.
+  // A kept vertex (a landmark's) stays where the output put it, unless it is a corner of the
+  // fold itself (the fold would stay): here (11, 9) stays, and the pushed vertex, a corner, is
+  // mended all the same.
+  const int kept = test::grid_vertex(kN, 11, 9);
   MatrixX3f out = g.moved;
-  relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {g.pushed}, out);
-  EXPECT_EQ(out.row(g.pushed), g.moved.row(g.pushed));
+  out(kept, 1) += 0.25f;  // off the linear map: the patch would move it back
+  const MatrixX3f before = out;
+  relief.patch(g.V, watched(g.mesh.F), {fold}, 3.0f, {kept, g.pushed}, out);
+  EXPECT_EQ(out.row(kept), before.row(kept));
+  EXPECT_LT((out.row(g.pushed) - g.V.row(g.pushed) - PushedGrid::linear(g.V.row(g.pushed))).norm(),
+            0.2f);
   // Faces the Stylizer does not watch (needles) leave holes: the edges around them are no rim
   // (further in than an edge and a half from the ball's surface), so a fold whose corners touch
   // one is still mended.
