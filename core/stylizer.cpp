@@ -521,7 +521,7 @@ std::vector<std::pair<int, double>> Stylizer::folded_faces(bool moved_only) {
     if (moved_only && !moved_[size_t(v[0])] && !moved_[size_t(v[1])] && !moved_[size_t(v[2])])
       continue;
     const double t = unfolding_share(f);
-    if (t >= 1 || (t < 0 && !flipped(f))) continue;
+    if (t >= 1 || (t < 0 && !(kept_area(f) < 0))) continue;
 #pragma omp critical(lanteri_unfold)
     (t < 0 ? waiting_.push_back(f) : folded.push_back({f, t}));
   }
@@ -529,12 +529,12 @@ std::vector<std::pair<int, double>> Stylizer::folded_faces(bool moved_only) {
   return folded;
 }
 
-bool Stylizer::flipped(int f) const {
+float Stylizer::kept_area(int f) const {
   const auto& v = faces_[size_t(f)];
   const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
   const Eigen::Vector3f now =
       (out_.row(v[1]) - out_.row(v[0])).cross(out_.row(v[2]) - out_.row(v[0]));
-  return rest.dot(now) < 0;
+  return rest.dot(now) / std::max(rest.squaredNorm(), 1e-30f);
 }
 
 std::vector<Fold> Stylizer::folds_of(const std::vector<std::pair<int, double>>& folded) const {
@@ -584,7 +584,7 @@ bool Stylizer::patch_folds(bool moved_only, bool checked) {
     const double t = unfolding_share(f);
     if (t >= 0 && t < 1)
       correction.push_back({f, t});
-    else if (t < 0 && flipped(f))
+    else if (t < 0 && kept_area(f) < 0)
       alone.push_back({f, 0.0});
   }
   waiting_.clear();
@@ -597,14 +597,9 @@ bool Stylizer::patch_folds(bool moved_only, bool checked) {
                               [](const auto& a, const auto& b) { return a.first == b.first; }),
                   folded->end());
     std::vector<Fold> folds = folds_of(*folded);
-    for (Fold& fold : folds) {
-      const auto& v = fold.corners;
-      const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
-      const Eigen::Vector3f now =
-          (out_.row(v[1]) - out_.row(v[0])).cross(out_.row(v[2]) - out_.row(v[0]));
-      const float kept = rest.dot(now) / std::max(rest.squaredNorm(), 1e-30f);  // of its area
-      fold.depth = std::clamp(1.0f - kept / float(kKeptArea), 0.0f, 1.0f);
-    }
+    for (size_t i = 0; i < folds.size(); ++i)
+      folds[i].depth =
+          std::clamp(1.0f - kept_area((*folded)[i].first) / float(kKeptArea), 0.0f, 1.0f);
     std::function<Eigen::RowVector3f(int)> transforms_alone;
     if (folded == &correction)
       transforms_alone = [&](int v) { return Eigen::RowVector3f(blended(v, false).cast<float>()); };

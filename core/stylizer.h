@@ -118,7 +118,8 @@ class Stylizer {
   // rest's, or of what the blend of the region transforms alone leaves it where that is less): 1
   // if it keeps that now, -1 if the blend alone folds it.
   double unfolding_share(int f) const;
-  bool flipped(int f) const;  // faces_[f]'s output faces against its rest
+  // faces_[f]'s signed output area over its rest area (under 0: it flipped)
+  float kept_area(int f) const;
   // The faces that keep less than kKeptArea of their area, with their unfolding_share(), in face
   // order; those the blend alone flips go to waiting_ (moved_only: only faces with a vertex the
   // last incremental blend or patch moved).
