@@ -10,7 +10,8 @@ vertices, cm and mm, chord tolerance 0.1 / 0.2 / 0.4) and each exaggeration lamb
 VSA regions, except that the 375k head's main row carries the 30k head's regions over, so that it
 compares resolutions alone; "375k own VSA" is the same head segmented afresh, which VSA cuts
 differently (as it cuts the 30k head differently with another seed: at lambda_d 1 its seeds 0-3
-open 1.9-2.8 degrees).
+open 1.9-2.8 degrees). The last rows are other heads at 30k: two more identities (VSA), and the
+first head on the face template's 32 planes, the planes a face gets by default.
 
 - planes open: mean |change| (degrees) of the angle between adjacent region planes refitted on
   the dense output (area-weighted normals, paper Eq. 1), against the same on the input;
@@ -157,16 +158,26 @@ def run_head(V, F, landmarks, labels, chord_tolerance):
 
 
 def heads(quick):
-    """(name, vertices, scale, chord tolerance, planes): planes "own" segments the head with VSA
-    (24 regions), "30k" carries the 30k head's segmentation over (meshgen.transfer_labels)."""
-    yield "30k cm tol0.2", 30000, 1.0, 0.2, "own"
-    yield "30k cm tol0.1", 30000, 1.0, 0.1, "own"
-    yield "30k cm tol0.4", 30000, 1.0, 0.4, "own"
-    yield "30k mm tol0.2", 30000, 10.0, 0.2, "own"
-    yield "30k m tol0.2", 30000, 0.01, 0.2, "own"
+    """(name, vertices, scale, chord tolerance, planes, identity): planes "own" segments the head
+    with VSA (24 regions), "30k" carries the 30k head's segmentation over
+    (meshgen.transfer_labels), "template" takes the face template's planes (lanteri.fit_template);
+    identity is added to --seed."""
+    yield "30k cm tol0.2", 30000, 1.0, 0.2, "own", 0
+    yield "30k cm tol0.1", 30000, 1.0, 0.1, "own", 0
+    yield "30k cm tol0.4", 30000, 1.0, 0.4, "own", 0
+    yield "30k mm tol0.2", 30000, 10.0, 0.2, "own", 0
+    yield "30k m tol0.2", 30000, 0.01, 0.2, "own", 0
     if not quick:
-        yield "375k cm tol0.2", 375000, 1.0, 0.2, "30k"
-        yield "375k own VSA", 375000, 1.0, 0.2, "own"
+        yield "375k cm tol0.2", 375000, 1.0, 0.2, "30k", 0
+        yield "375k own VSA", 375000, 1.0, 0.2, "own", 0
+        # Other heads: two more identities, and the planes a face gets by default.
+        yield "30k identity +3", 30000, 1.0, 0.2, "own", 3
+        yield "30k identity +5", 30000, 1.0, 0.2, "own", 5
+        yield "30k template", 30000, 1.0, 0.2, "template", 0
+
+
+# Rows of another segmentation or another head: outside the spread of one segmentation.
+OTHER_HEADS = ("375k own VSA", "30k identity +3", "30k identity +5", "30k template")
 
 
 def in_range(value, lo_hi):
@@ -189,10 +200,12 @@ def main() -> int:
     print(f"{'head':16} {'anchors':>7} {'lambda_d':>8} {'open deg':>9} {'max disp %':>10} "
           f"{'Lanteri %':>9} {'flips':>5} {'facing':>6}")
     planes_30k = None
-    for name, n, scale, tol, planes in heads(args.quick):
-        V, F, landmarks = meshgen.head_scan(n, seed=args.seed, scale=scale)
+    for name, n, scale, tol, planes, identity in heads(args.quick):
+        V, F, landmarks = meshgen.head_scan(n, seed=args.seed + identity, scale=scale)
         if planes == "own":
             labels = lanteri.segment_vsa(V, F, regions=24, seed=0)
+        elif planes == "template":  # meshgen's heads look along +z with y up
+            labels = np.asarray(lanteri.fit_template(V, F, up="y", forward="z").labels)
         else:
             if planes_30k is None:
                 V30, F30, _ = meshgen.head_scan(30000, seed=args.seed, scale=scale)
@@ -219,13 +232,14 @@ def main() -> int:
     if base:
         for lam in ("1.0", "2.3"):
             spread = [results[h][lam]["planes_open_deg"] / base[lam]["planes_open_deg"]
-                      for h in results if h != "375k own VSA"]
+                      for h in results if h not in OTHER_HEADS]
             print(f"spread of 'planes open' at lambda_d {lam} against 30k cm tol0.2 (one "
                   f"segmentation): {min(spread):.2f} .. {max(spread):.2f} (target 0.75 .. 1.25)")
-        if "375k own VSA" in results:
-            print("375k own VSA against 30k cm tol0.2 (another segmentation): " + ", ".join(
-                f"{results['375k own VSA'][lam]['planes_open_deg'] / base[lam]['planes_open_deg']:.2f}"
-                f" at lambda_d {lam}" for lam in ("1.0", "2.3")))
+        for other in OTHER_HEADS:
+            if other in results:
+                print(f"{other} against 30k cm tol0.2 (another segmentation or head): " + ", ".join(
+                    f"{results[other][lam]['planes_open_deg'] / base[lam]['planes_open_deg']:.2f}"
+                    f" at lambda_d {lam}" for lam in ("1.0", "2.3")))
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2))
     return 0
