@@ -158,26 +158,23 @@ def run_head(V, F, landmarks, labels, chord_tolerance):
 
 
 def heads(quick):
-    """(name, vertices, scale, chord tolerance, planes, identity): planes "own" segments the head
-    with VSA (24 regions), "30k" carries the 30k head's segmentation over
+    """(name, vertices, scale, chord tolerance, planes, identity, other): planes "own" segments
+    the head with VSA (24 regions), "30k" carries the 30k head's segmentation over
     (meshgen.transfer_labels), "template" takes the face template's planes (lanteri.fit_template);
-    identity is added to --seed."""
-    yield "30k cm tol0.2", 30000, 1.0, 0.2, "own", 0
-    yield "30k cm tol0.1", 30000, 1.0, 0.1, "own", 0
-    yield "30k cm tol0.4", 30000, 1.0, 0.4, "own", 0
-    yield "30k mm tol0.2", 30000, 10.0, 0.2, "own", 0
-    yield "30k m tol0.2", 30000, 0.01, 0.2, "own", 0
+    identity is added to --seed; other: another segmentation or another head, outside the spread
+    of one segmentation."""
+    yield "30k cm tol0.2", 30000, 1.0, 0.2, "own", 0, False
+    yield "30k cm tol0.1", 30000, 1.0, 0.1, "own", 0, False
+    yield "30k cm tol0.4", 30000, 1.0, 0.4, "own", 0, False
+    yield "30k mm tol0.2", 30000, 10.0, 0.2, "own", 0, False
+    yield "30k m tol0.2", 30000, 0.01, 0.2, "own", 0, False
     if not quick:
-        yield "375k cm tol0.2", 375000, 1.0, 0.2, "30k", 0
-        yield "375k own VSA", 375000, 1.0, 0.2, "own", 0
+        yield "375k cm tol0.2", 375000, 1.0, 0.2, "30k", 0, False
+        yield "375k own VSA", 375000, 1.0, 0.2, "own", 0, True
         # Other heads: two more identities, and the planes a face gets by default.
-        yield "30k identity +3", 30000, 1.0, 0.2, "own", 3
-        yield "30k identity +5", 30000, 1.0, 0.2, "own", 5
-        yield "30k template", 30000, 1.0, 0.2, "template", 0
-
-
-# Rows of another segmentation or another head: outside the spread of one segmentation.
-OTHER_HEADS = ("375k own VSA", "30k identity +3", "30k identity +5", "30k template")
+        yield "30k identity +3", 30000, 1.0, 0.2, "own", 3, True
+        yield "30k identity +5", 30000, 1.0, 0.2, "own", 5, True
+        yield "30k template", 30000, 1.0, 0.2, "template", 0, True
 
 
 def in_range(value, lo_hi):
@@ -200,7 +197,10 @@ def main() -> int:
     print(f"{'head':16} {'anchors':>7} {'lambda_d':>8} {'open deg':>9} {'max disp %':>10} "
           f"{'Lanteri %':>9} {'flips':>5} {'facing':>6}")
     planes_30k = None
-    for name, n, scale, tol, planes, identity in heads(args.quick):
+    others = []
+    for name, n, scale, tol, planes, identity, other in heads(args.quick):
+        if other:
+            others.append(name)
         V, F, landmarks = meshgen.head_scan(n, seed=args.seed + identity, scale=scale)
         if planes == "own":
             labels = lanteri.segment_vsa(V, F, regions=24, seed=0)
@@ -232,10 +232,10 @@ def main() -> int:
     if base:
         for lam in ("1.0", "2.3"):
             spread = [results[h][lam]["planes_open_deg"] / base[lam]["planes_open_deg"]
-                      for h in results if h not in OTHER_HEADS]
+                      for h in results if h not in others]
             print(f"spread of 'planes open' at lambda_d {lam} against 30k cm tol0.2 (one "
                   f"segmentation): {min(spread):.2f} .. {max(spread):.2f} (target 0.75 .. 1.25)")
-        for other in OTHER_HEADS:
+        for other in others:
             if other in results:
                 print(f"{other} against 30k cm tol0.2 (another segmentation or head): " + ", ".join(
                     f"{results[other][lam]['planes_open_deg'] / base[lam]['planes_open_deg']:.2f}"

@@ -64,7 +64,8 @@ class FoldRelief {
   // fold and touch the rim are solved, and a piece whose solve fails is left as it was. A small
   // patch of smooth displacement does not fold, and the anchors outside it keep the coarse
   // motion exactly. Each vertex moves from its output to the patch's by the largest
-  // fold.depth h(d / reach) of the folds that reach it (d and h as in relieve()), so a patch
+  // fold.depth h(d / r) of the folds that reach it (d and h as in relieve(), r the fold's reach:
+  // `reach`, or twice its radius where that is more), so a patch
   // grows from nothing as its fold shrinks. `kept` vertices stay where they are, but for the
   // folds' own corners (a fold would stay). Writes the vertices it moves into `out` and returns
   // them.

@@ -263,9 +263,9 @@ TEST(FoldPatch, KeptVerticesStayAndAHoleInsideIsNoRim) {
   EXPECT_EQ(out.row(kept), before.row(kept));
   EXPECT_LT((out.row(g.pushed) - g.V.row(g.pushed) - PushedGrid::linear(g.V.row(g.pushed))).norm(),
             0.2f);
-  // Faces the Stylizer does not watch (needles) leave holes: the edges around them are no rim
-  // (further in than an edge and a half from the ball's surface), so a fold whose corners touch
-  // one is still mended.
+  // Faces the Stylizer does not watch (needles) leave holes: their edges are free, not rim (the
+  // rim is the corners of watched faces that reach out of the ball), so a fold whose corners
+  // touch one is still mended.
   std::vector<std::array<int, 3>> faces = watched(g.mesh.F), holed;
   const int hole = test::grid_vertex(kN, 9, 10);
   for (const auto& t : faces)
