@@ -579,8 +579,10 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     displacement stays smooth. With four anchor-correction weights per vertex, dimples showed
     where a fifth anchor took over (forehead, cheeks in the renders): the 99.9th percentile of the
     displacement's cotangent Laplacian over the planes' interior vertices, in units of the
-    diagonal, is 4.9e-3 with four and 3.1e-3 with five (5.6e-3 and 4.25e-3 while the skinning
-    weights were Jacobi-smoothed and the blend cut its fifth region plainly). A uniform Laplacian,
+    diagonal, was 4.9e-3 with four and 3.1e-3 with five (2.2e-3 now; 5.6e-3 and 4.25e-3 while
+    the skinning weights were Jacobi-smoothed and the blend cut its fifth region plainly). The
+    look's eye-socket borders name template planes, so the Stylizer needs the region names, as
+    the main job's has (without them they were skipped here). A uniform Laplacian,
     which this test measured first, also grows where a smooth field meets triangles of uneven
     size: it read the metric weights' wider blends on the bust's small triangles as 1.49e-3
     against 1.06e-3."""
@@ -588,8 +590,8 @@ def test_the_sculpted_bust_has_no_dimples_inside_its_planes():
     fit = lanteri.fit_template(V, F)
     labels = np.asarray(fit.labels)
     landmarks = {l.name: (l.face, np.asarray(l.barycentric)) for l in fit.landmarks}
-    s = lanteri.Stylizer(V, F, labels, landmarks)
-    s.apply_look(lanteri.preset("sculpted"))
+    s = lanteri.Stylizer(V, F, labels, landmarks, region_names=fit.region_names)
+    assert s.apply_look(lanteri.preset("sculpted")) == 0  # its eye-socket borders apply, as there
     D = np.array(s.update(), dtype=np.float64) - V
     roughness = np.linalg.norm(cotangent_laplacian(V, F, D), axis=1)
     inside = plane_interior(F, labels, len(V))
