@@ -27,8 +27,12 @@ echo "== C++ tests (ASan + UBSan)"
 echo "== Python tests (ASan + UBSan)"
 # Python itself is not instrumented: preload the runtime, and leave its own leaks alone.
 # --capture=sys: a sanitizer report (written to fd 2) reaches the log instead of pytest.
+# The tests on ../shared's scans (ICT heads of 12k-100k vertices, the bunny) are left to the plain
+# suite: under ASan they run about ten times slower, most of this stage where ../shared is
+# present, and the C++ suite above already runs the shared meshes under ASan. Here they skip as
+# without ../shared ("shared test data not found").
 LD_PRELOAD="$(clang -print-file-name=libclang_rt.asan-x86_64.so)" \
-  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 LANTERI_SHARED="$PWD/build-asan/no-shared-data" \
   LANTERI_ADDON_DIR="$PWD/build-asan/python" LANTERI_CLI="$PWD/build-asan/cli/lanteri" \
   PYTHONPATH="$PWD/build-asan/python" /usr/bin/python3 -m pytest -q -p no:cacheprovider --capture=sys tests/python \
   --ignore=tests/python/test_template_fit.py  # ~10x slower under ASan; its C++ tests run above
