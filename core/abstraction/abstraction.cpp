@@ -97,9 +97,10 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
     abs.plane_normal.row(r) += geom.area(f) * geom.normal.row(f);
     abs.plane_centroid.row(r) += geom.area(f) * geom.centroid.row(f);
   }
+  const double mesh_area = geom.area.sum();
   for (int r = 0; r < K; ++r) {
     const double n = abs.plane_normal.row(r).norm();
-    if (n > 1e-300 && std::isfinite(n)) {
+    if (n > 1e-300 && std::isfinite(n) && g.region_area[size_t(r)] > kNoAreaShare * mesh_area) {
       abs.plane_normal.row(r) /= n;
     } else if (g.region_faces[size_t(r)] > 0) {
       // All its faces are degenerate (or cancel out): no plane to stylize toward.

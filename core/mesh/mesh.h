@@ -95,6 +95,10 @@ struct FaceGeometry {
   MatrixX3d centroid;    // #F centroids
 };
 FaceGeometry face_geometry(const MatrixX3d& V, const MatrixX3i& F);
+
+// The share of a mesh's whole area below which a face, or a region, has no area to speak of (a
+// sliver whose normal is rounding noise): it seeds no VSA region and gets no plane to stylize.
+constexpr double kNoAreaShare = 1e-14;
 // #V unit normals, each the area-weighted mean of its faces' (zero for an isolated vertex).
 MatrixX3d vertex_normals(const MatrixX3d& V, const MatrixX3i& F);
 

@@ -54,6 +54,9 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
     throw InputError("every face of the mesh has zero area: there is no surface to segment");
   const Eigen::VectorXd area = geom.area / total_area;  // unit total area: scale-free
   const double length_scale = std::sqrt(total_area);
+  // A face of no area has no normal to start a proxy from, and its area-weighted error is 0 under
+  // every proxy: as a seed it would keep a region of itself.
+  auto seedable = [&](int f) { return area(f) > kNoAreaShare; };
 
   FaceGraph graph;
   graph.neighbour.resize(size_t(nF));
@@ -67,6 +70,7 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
     std::vector<double> dist(size_t(nF), std::numeric_limits<double>::infinity());
     std::mt19937 rng(options.seed);
     int next = int(rng() % uint32_t(nF));
+    for (int i = 0; i < nF && !seedable(next); ++i) next = (next + 1) % nF;
     using Item = std::pair<uint64_t, int>;
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
     for (int s = 0; s < K; ++s) {
@@ -92,6 +96,7 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
       int best = -1;
       uint64_t best_key = 0;
       for (int f = 0; f < nF; ++f) {
+        if (!seedable(f)) continue;
         const uint64_t key = std::isinf(dist[size_t(f)]) ? std::numeric_limits<uint64_t>::max()
                                                          : quantize(dist[size_t(f)]);
         if (best < 0 || key > best_key) {
@@ -167,6 +172,7 @@ VsaResult segment_vsa(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopol
     std::vector<uint64_t> best(size_t(K), std::numeric_limits<uint64_t>::max());
     for (int f = 0; f < nF; ++f) {
       const int p = result.labels[size_t(f)];
+      if (!seedable(f)) continue;
       const uint64_t e = quantize(error(f, p));
       if (e < best[size_t(p)] || (e == best[size_t(p)] && f < seeds[size_t(p)])) {
         best[size_t(p)] = e;

@@ -180,6 +180,8 @@ class CoarseSolver {
   void solve_rest();
   RegionShape shape_for(int region, std::map<int, int>& local, std::vector<double*>& blocks);
   void plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const;
+  // Whether the region's anchor loop at rest encloses an area (not all on one line).
+  bool spans_area(int region) const;
   SolveReport run(bool rest, int max_iterations = kSolveIterations);
   double warm_radius_ = 0;  // the last warm solve's final trust-region radius (0: none yet)
 

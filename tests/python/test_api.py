@@ -109,11 +109,22 @@ def test_degenerate_faces_do_not_make_nans(builtin_head):
     V = V.copy()
     a, b, c = F[100]
     V[c] = 0.5 * (V[a] + V[b])  # face 100 collapses to a segment
-    labels = lanteri.segment_vsa(V, F, regions=12)
+    labels = np.asarray(lanteri.segment_vsa(V, F, regions=12))
+    # VSA never seeds a region at a face of no area (its error is 0 under every plane, so it would
+    # keep a region of itself, a plane whose anchors lie on one line).
+    assert np.count_nonzero(labels == labels[100]) > 1
     s = lanteri.Stylizer(V, F, labels)
     s.set_params(exaggeration=1.6)
     assert np.isfinite(s.update()).all()
     assert any("degenerate" in w for w in s.warnings)
+    # Labels from elsewhere (face sets) may make it a region alone: it stays as it is.
+    labels[100] = labels.max() + 1
+    s = lanteri.Stylizer(V, F, labels)
+    s.set_params(exaggeration=1.6)
+    out = s.update()
+    assert np.isfinite(out).all()
+    assert np.abs(out[F[100]] - V[F[100]]).max() < 0.05 * np.ptp(V, axis=0).max()
+    assert any(f"region {labels[100]} has no area" in w for w in s.warnings)
 
 
 @pytest.mark.parametrize("subdivisions", [2, 9, 30, -1, 2.5, 2**40])
