@@ -102,8 +102,8 @@ double jaw(const Vec3& p) {
   double d = tapered_capsule(p, chin, side, 0.85, 0.75);
   d = smooth_union(d, tapered_capsule(p, side, angle, 0.75, 0.8), 0.2);
   d = smooth_union(d, tapered_capsule(p, angle, ramus, 0.85, 1.0), 1.0);
-  d = smooth_union(d, ellipsoid(p, {0, -9.6, -6.6}, {2.7, 1.3, 1.2}), 1.2);  // chin
-  d = smooth_union(d, ellipsoid(p, {0, -4.5, -4.8}, {5.0, 5.5, 2.8}), 2.0);  // mouth floor
+  d = smooth_union(d, ellipsoid(p, {0, -9.9, -6.0}, {2.6, 1.35, 1.7}), 1.2);  // chin
+  d = smooth_union(d, ellipsoid(p, {0, -4.5, -4.8}, {5.0, 5.5, 2.8}), 2.0);   // mouth floor
   return d;
 }
 
@@ -128,9 +128,12 @@ double face_masses(const Vec3& p, double d) {
   d = add(d, p, {4.2, -5.5, -1.5}, 3.5, 2.0, [&] {
     return ellipsoid(p, {4.2, -5.5, -1.5}, {2.4, 3.5, 2.8});
   });  // cheek
-  d = add(d, p, {0, -7.0, -2.6}, 4.6, 1.2, [&] {
-    return ellipsoid(p, {0, -7.0, -2.6}, {4.2, 4.6, 3.2});
+  d = add(d, p, {0, -7.0, -2.6}, 4.95, 1.2, [&] {
+    return ellipsoid(p, {0, -7.0, -2.6}, {4.2, 4.95, 3.2});
   });  // muzzle
+  d = add(d, p, {2.7, -7.6, -0.1}, 2.75, 1.0, [&] {
+    return ellipsoid(p, {2.7, -7.6, -0.1}, {2.1, 2.75, 2.1});
+  });  // maxilla, beside the nose
   return d;
 }
 
@@ -163,8 +166,8 @@ double nose(const Vec3& p, double d) {
   return add(d, p, centre, 3.6, 0.8, [&] {
     double n = sphere(p, {0, -12.15, 0.35}, 0.9);  // tip
     n = smooth_union(n, ellipsoid(pitch(p - Vec3(0, -10.9, -0.2), 0.5), {1.3, 1.1, 0.75}),
-                     0.6);                                                        // base
-    n = smooth_union(n, ellipsoid(p, {1.2, -11.0, -0.3}, {0.6, 1.0, 0.6}), 0.7);  // wing
+                     0.6);                                                         // base
+    n = smooth_union(n, ellipsoid(p, {1.2, -10.65, -0.3}, {0.6, 1.0, 0.6}), 0.7);  // wing
     n = smooth_subtract(n, ellipsoid(p, {0.55, -11.5, -0.95}, {0.26, 0.42, 0.14}), 0.2);
     return n;
   });
@@ -176,15 +179,15 @@ double mouth(const Vec3& p, double d) {
   if ((p - centre).norm() > 4.5 - d) return d;
   // The lips follow the curve of the teeth: bend them back with distance from the midline.
   const Vec3 b(p.x(), p.y() - 0.17 * p.x() * p.x(), p.z());
-  const double upper = ellipsoid(b, {0, -11.15, -2.85}, {2.3, 0.85, 0.5});
-  const double lower = ellipsoid(b, {0, -11.0, -3.85}, {2.05, 0.8, 0.55});
+  const double upper = ellipsoid(b, {0, -11.3, -2.85}, {2.3, 0.85, 0.5});
+  const double lower = ellipsoid(b, {0, -11.1, -3.85}, {2.05, 0.8, 0.55});
   d = smooth_union(d, smooth_union(upper, lower, 0.2), 0.3);
   // The line between the lips: a slot with a rounded floor, shallower towards the corners.
-  const double slot_y = std::clamp(b.y(), -12.6, -11.45);
-  const double slot_r = 0.12 * (1 - b.x() * b.x() / 4.4);  // closes 2.1 cm out
+  const double slot_y = std::clamp(b.y(), -12.75, -11.6 - 0.5 * b.x() * b.x() / 4.4);
+  const double slot_r = 0.15 * (1 - b.x() * b.x() / 4.4);  // closes 2.1 cm out
   const double slot = std::hypot(b.y() - slot_y, b.z() + 3.33) - slot_r;
-  d = smooth_subtract(d, slot, 0.12);
-  d = smooth_subtract(d, ellipsoid(p, {0, -11.6, -5.0}, {1.6, 0.5, 0.35}), 0.5);  // under lip
+  d = smooth_subtract(d, slot, 0.18);
+  d = smooth_subtract(d, ellipsoid(p, {0, -11.8, -5.0}, {1.6, 0.5, 0.35}), 0.5);  // under lip
   d = smooth_subtract(d, ellipsoid(p, {0, -12.1, -1.9}, {0.3, 0.3, 0.55}), 0.3);  // philtrum
   return d;
 }

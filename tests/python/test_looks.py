@@ -250,9 +250,11 @@ def test_readme_table_is_the_control_table():
 
 def test_sculpted_does_not_box_the_built_in_busts_lip():
     """The main job's look: on the built-in bust's face-template planes, `sculpted` opens the
-    nearly coplanar philtrum and upper lip (6 degrees apart) without boxing the lip. With one
+    nearly coplanar philtrum and upper lip (7 degrees apart) without boxing the lip. With one
     stabilizer bound for every pair they opened to 48 degrees and the upper-lip plane turned 24;
-    now 22 and under 17, while the eye-socket planes still turn 15 degrees or more."""
+    then 22 and 17, on a bust whose cheeks stood back from the nose and left the muzzle standing
+    out (the lip came out as a box); with the cheeks filled in beside the nose, 16 and 5, while
+    the eye-socket planes still turn 15 degrees or more."""
     V, F, _ = lanteri.builtin_head(6)
     fit = lanteri.fit_template(V, F)
     names = list(fit.region_names)
@@ -267,8 +269,8 @@ def test_sculpted_does_not_box_the_built_in_busts_lip():
 
     philtrum, lip = names.index("philtrum"), names.index("upper_lip")
     assert degrees(n0[philtrum], n0[lip]) < 10  # the case: nearly coplanar at rest
-    assert degrees(n1[philtrum], n1[lip]) < 30
-    assert degrees(n0[lip], n1[lip]) < 20
+    assert degrees(n1[philtrum], n1[lip]) < 20
+    assert degrees(n0[lip], n1[lip]) < 10
     sockets = [names.index(f"{p}_eye_socket_{side}") for p in ("upper", "lower") for side in "lr"]
     assert min(degrees(n0[r], n1[r]) for r in sockets) > 15
 
