@@ -222,16 +222,47 @@ def plane_seeds(L):
     return seeds, D
 
 
-def face_mask(X, L, D):
-    """True where a template point is on the face (inside the hairline, ears and jaw line)."""
+def face_margin(X, L, D):
+    """How far (cm) a template point is inside the face's outline (the hairline, the ears and the
+    jaw line); negative outside."""
     hairline = L[27][2] + 0.72 * D
     ear_y = L[16][1] - 0.05 * D
     jaw = L[0:17]
     jaw_x, jaw_z = jaw[:, 0], jaw[:, 2]
     order = np.argsort(jaw_x)
-    under_jaw = X[:, 2] < np.interp(X[:, 0], jaw_x[order], jaw_z[order]) + 0.02 * D
-    beyond_jaw = np.abs(X[:, 0]) > np.abs(jaw_x).max()
-    return (X[:, 2] < hairline) & (X[:, 1] < ear_y) & ~under_jaw & ~beyond_jaw
+    above_jaw = X[:, 2] - (np.interp(X[:, 0], jaw_x[order], jaw_z[order]) + 0.02 * D)
+    within_jaw = np.abs(jaw_x).max() - np.abs(X[:, 0])
+    return np.minimum.reduce([hairline - X[:, 2], ear_y - X[:, 1], above_jaw, within_jaw])
+
+
+def face_mask(X, L, D):
+    """True where a template point is on the face (inside the hairline, ears and jaw line)."""
+    return face_margin(X, L, D) > 0
+
+
+def seed_points(seeds):
+    """The midline and left planes' seeds: (plane index per seed, seed points)."""
+    names, pts = [], []
+    for name, ps in seeds.items():
+        if name.endswith("_r"):
+            continue
+        for p in ps:
+            names.append(PLANES.index(name))
+            pts.append(p)
+    return np.array(names), np.array(pts)
+
+
+def vertex_plane_distances(X, seeds, k=6):
+    """Per vertex, its k nearest midline or left planes (by their nearest seed, on the left half,
+    |x|) and the distances to them: with the face margin, what lets a fit cut its borders across
+    the template's triangles, where these fields cross, rather than along their edges."""
+    names, pts = seed_points(seeds)
+    half = np.c_[np.abs(X[:, 0]), X[:, 1:]]
+    d = np.linalg.norm(half[:, None] - pts[None], axis=2)
+    planes = np.unique(names)
+    per_plane = np.stack([d[:, names == q].min(1) for q in planes], axis=1)
+    order = np.argsort(per_plane, axis=1)[:, :k]
+    return planes[order], np.take_along_axis(per_plane, order, axis=1)
 
 
 def label_faces(X, T, seeds, mask):
@@ -242,17 +273,10 @@ def label_faces(X, T, seeds, mask):
     rounding where a midline triangle is as near to a left seed as to its mirror image.
     """
     C = X[T].mean(1)
-    names, pts = [], []
-    for name, ps in seeds.items():
-        if name.endswith("_r"):
-            continue
-        for p in ps:
-            names.append(PLANES.index(name))
-            pts.append(p)
-    pts = np.array(pts)
+    names, pts = seed_points(seeds)
     half = np.c_[np.abs(C[:, 0]), C[:, 1:]]
     nearest = np.argmin(np.linalg.norm(half[:, None] - pts[None], axis=2), axis=1)
-    labels = np.array(names)[nearest]
+    labels = names[nearest]
     right = (C[:, 0] < -1e-9) & np.array([PLANES[k].endswith("_l") for k in labels])
     labels[right] = [PLANES.index(PLANES[k][:-2] + "_r") for k in labels[right]]
     labels[~mask[T].all(1)] = -1
@@ -310,6 +334,7 @@ def make(subdivisions=5):
 
     seeds, D = plane_seeds(L)
     labels = label_faces(X, T, seeds, face_mask(X, L, D))
+    near_planes, near_distances = vertex_plane_distances(X, seeds)
     landmarks = {}
     for name, p in landmark_points(L).items():
         if name.startswith("ear_base"):  # on the surface, wherever the radial function put it
@@ -324,6 +349,11 @@ def make(subdivisions=5):
         "vertices": X.round(4).tolist(),
         "faces": T.tolist(),
         "labels": labels.tolist(),
+        # Per vertex: its nearest midline or left planes, the distances (cm) to their seeds, and
+        # how far it is inside the face's outline (negative outside).
+        "vertex_planes": near_planes.tolist(),
+        "vertex_plane_distances": near_distances.round(2).tolist(),
+        "vertex_face_margin": face_margin(X, L, D).round(2).tolist(),
         "landmarks": landmarks,
     }
     with open(TEMPLATE, "w") as f:

@@ -1,5 +1,6 @@
 #include "regions/face_template.h"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 namespace lanteri {
@@ -28,12 +29,56 @@ FaceTemplate parse_face_template() {
     for (int k = 0; k < 3; ++k) lm.barycentric[k] = l.at("barycentric")[size_t(k)].get<double>();
     t.landmarks[name] = lm;
   }
+  t.vertex_planes =
+      j.at("vertex_planes").get<std::vector<std::array<int, FaceTemplate::kNearPlanes>>>();
+  t.vertex_plane_distances = j.at("vertex_plane_distances")
+                                 .get<std::vector<std::array<float, FaceTemplate::kNearPlanes>>>();
+  t.vertex_face_margin = j.at("vertex_face_margin").get<std::vector<float>>();
+  t.twin.resize(t.planes.size());
+  for (size_t p = 0; p < t.planes.size(); ++p) {
+    const std::string& name = t.planes[p];
+    const bool paired = name.size() > 2 && (name.compare(name.size() - 2, 2, "_l") == 0 ||
+                                            name.compare(name.size() - 2, 2, "_r") == 0);
+    const std::string other =
+        paired ? name.substr(0, name.size() - 1) + (name.back() == 'l' ? "r" : "l") : name;
+    const auto it = std::find(t.planes.begin(), t.planes.end(), other);
+    t.twin[p] = it == t.planes.end() ? int(p) : int(it - t.planes.begin());
+  }
   const double chin = landmark_position(t.V, t.F, t.landmarks.at("chin_tip")).z();
   t.head_height = t.V.col(2).maxCoeff() - chin;
   return t;
 }
 
 }  // namespace
+
+int template_plane_at(const FaceTemplate& t, int face, const Vec3& barycentric) {
+  constexpr int N = FaceTemplate::kNearPlanes;
+  double margin = 0, x = 0;
+  for (int k = 0; k < 3; ++k) {
+    const int v = t.F(face, k);
+    margin += barycentric[k] * t.vertex_face_margin[size_t(v)];
+    x += barycentric[k] * t.V(v, 0);
+  }
+  if (!(margin > 0)) return -1;
+  // Each corner's planes are candidates; a corner that does not list one is at least as far from
+  // it as from its own farthest listed plane.
+  int best = -1;
+  double best_distance = 0;
+  for (int c = 0; c < 3; ++c)
+    for (int i = 0; i < N; ++i) {
+      const int plane = t.vertex_planes[size_t(t.F(face, c))][size_t(i)];
+      double d = 0;
+      for (int k = 0; k < 3; ++k) {
+        const auto& planes = t.vertex_planes[size_t(t.F(face, k))];
+        const auto& distances = t.vertex_plane_distances[size_t(t.F(face, k))];
+        const auto at = std::find(planes.begin(), planes.end(), plane);
+        d += barycentric[k] *
+             (at == planes.end() ? distances[N - 1] : distances[size_t(at - planes.begin())]);
+      }
+      if (best < 0 || d < best_distance) best = plane, best_distance = d;
+    }
+  return x < 0 ? t.twin[size_t(best)] : best;  // the left planes' twins on the right
+}
 
 const FaceTemplate& face_template() {
   static const FaceTemplate t = parse_face_template();

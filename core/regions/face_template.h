@@ -3,6 +3,7 @@
 // model, made by scripts/make_face_template.py and compiled into the library.
 #pragma once
 
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -19,7 +20,22 @@ struct FaceTemplate {
   std::vector<std::string> planes;  // #32 plane names
   std::map<std::string, Landmark> landmarks;  // the 15 named landmarks (face + barycentric)
   double head_height = 0.0;                   // chin tip to the crown, cm
+  // The labels as fields over the vertices, which a point inside a triangle interpolates: per
+  // vertex its kNearPlanes nearest midline or left planes (by the distance to their seeds on the
+  // left half, |x|) and those distances, and how far it lies inside the face's outline (cm,
+  // negative outside). twin: each plane's mirror image (itself on the midline).
+  static constexpr int kNearPlanes = 6;
+  std::vector<std::array<int, kNearPlanes>> vertex_planes;
+  std::vector<std::array<float, kNearPlanes>> vertex_plane_distances;
+  std::vector<float> vertex_face_margin;
+  std::vector<int> twin;
 };
+
+// The plane at a point of the template given by a face and barycentric coordinates, or -1 outside
+// the face: the nearest plane and the face's outline as the vertex fields interpolate them, so
+// that borders cross the triangles where the distances are equal, as the template's seeds draw
+// them, instead of following the triangles' edges.
+int template_plane_at(const FaceTemplate& t, int face, const Vec3& barycentric);
 
 // The template, parsed once.
 const FaceTemplate& face_template();

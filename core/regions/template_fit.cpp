@@ -21,6 +21,7 @@ constexpr double kFitReach = 0.10;  // first correspondences of the non-rigid fi
 constexpr double kFitReachFinal = 0.03;
 constexpr double kNodeSpacing = 0.065;  // deformation graph nodes
 constexpr double kLabelReach = 0.06;    // scan faces farther than this from the template: outside
+constexpr double kOutsideKept = 0.01;   // outside patches over this share of the area stay outside
 constexpr double kInlier = 0.03;        // a template point "found" the scan within this
 constexpr double kDataMargin = 0.045;   // the non-rigid fit's data: the face and this much around
 constexpr double kMaxNormalAngleCos = 0.5;  // correspondences within 60 degrees
@@ -413,22 +414,28 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
   return out;
 }
 
-// Each scan face takes the plane of the closest point on the fitted template; faces far from it
-// or facing away stay outside.
-std::vector<int> transfer_labels(const Scan& scan, const Similarity& S, const FaceTemplate& tpl,
-                                 const MatrixX3d& X, const SurfaceIndex& fitted) {
+// Each scan face takes the plane of the closest point on the fitted template (labels); faces far
+// from it or facing away stay outside, but keep that plane as `nearest`.
+struct TransferredLabels {
+  std::vector<int> labels, nearest;
+};
+TransferredLabels transfer_labels(const Scan& scan, const Similarity& S, const FaceTemplate& tpl,
+                                  const MatrixX3d& X, const SurfaceIndex& fitted) {
   const FaceGeometry scan_faces = face_geometry(scan.V, scan.F);
   const FaceGeometry tpl_faces = face_geometry(X, tpl.F);
-  std::vector<int> labels(size_t(scan.F.rows()), -1);
+  TransferredLabels out;
+  out.labels.assign(size_t(scan.F.rows()), -1);
+  out.nearest.assign(size_t(scan.F.rows()), -1);
   const double reach = kLabelReach * tpl.head_height;
 #pragma omp parallel for schedule(dynamic, 1024)
   for (Eigen::Index f = 0; f < scan.F.rows(); ++f) {
     const SurfacePoint p = fitted.closest(S.to_template(scan_faces.centroid.row(f)));
     const Vec3 n = S.R.transpose() * scan_faces.normal.row(f).transpose();
+    out.nearest[size_t(f)] = template_plane_at(tpl, p.face, p.barycentric);
     if (p.distance < reach && n.dot(tpl_faces.normal.row(p.face)) > 0.0)
-      labels[size_t(f)] = tpl.labels[size_t(p.face)];
+      out.labels[size_t(f)] = out.nearest[size_t(f)];
   }
-  return labels;
+  return out;
 }
 
 // Connected patches of equal label (across manifold edges).
@@ -479,7 +486,7 @@ void merge_islands(std::vector<int>& labels, const SurfaceTopology& topo,
   std::vector<char> keep(size_t(n), 0);
   for (int p = 0; p < n; ++p)
     keep[size_t(p)] = largest[patch_label[size_t(p)]] == p ||
-                      (patch_label[size_t(p)] < 0 && patch_area[size_t(p)] > 0.01 * total);
+                      (patch_label[size_t(p)] < 0 && patch_area[size_t(p)] > kOutsideKept * total);
   std::queue<int> queue;
   std::vector<char> assigned(labels.size(), 0);
   for (int f = 0; f < topo.nF; ++f)
@@ -521,9 +528,26 @@ void smooth_borders(std::vector<int>& labels, const SurfaceTopology& topo, int p
   }
 }
 
+// Outside patches too small to keep, enclosed by the face (a nostril's inside, a scan's fold,
+// faces the template does not reach), take the plane of their closest template point, which is
+// where the face's geometry puts them; the island merge would hand them to whichever plane its
+// breadth-first fill reached first (on a symmetric head, 3 cm2 more nose wing on one side).
+void fill_small_outside(std::vector<int>& labels, const std::vector<int>& nearest,
+                        const SurfaceTopology& topo, const Eigen::VectorXd& area) {
+  int n = 0;
+  const std::vector<int> patch = label_patches(labels, topo, &n);
+  std::vector<double> patch_area(size_t(n), 0.0);
+  for (int f = 0; f < topo.nF; ++f) patch_area[size_t(patch[size_t(f)])] += area[f];
+  const double total = area.sum();
+  for (int f = 0; f < topo.nF; ++f)
+    if (labels[size_t(f)] < 0 && patch_area[size_t(patch[size_t(f)])] <= kOutsideKept * total)
+      labels[size_t(f)] = nearest[size_t(f)];
+}
+
 // Label clean-up (Section 4.1): each plane one connected patch, borders smoothed.
-void clean_labels(std::vector<int>& labels, const SurfaceTopology& topo,
-                  const Eigen::VectorXd& area) {
+void clean_labels(std::vector<int>& labels, const std::vector<int>& nearest,
+                  const SurfaceTopology& topo, const Eigen::VectorXd& area) {
+  fill_small_outside(labels, nearest, topo, area);
   merge_islands(labels, topo, area);
   smooth_borders(labels, topo, 3);
   merge_islands(labels, topo, area);  // smoothing may cut a thin patch in two
@@ -642,8 +666,9 @@ TemplateFitResult fit_face_template(const MatrixX3d& V, const MatrixX3i& F,
   labelling.report(0);
   const SurfaceIndex fitted(fit.X, tpl.F);
   TemplateFitResult out;
-  out.labels = transfer_labels(scan, aligned.S, tpl, fit.X, fitted);
-  clean_labels(out.labels, topo, face_geometry(V, F).area);
+  TransferredLabels transferred = transfer_labels(scan, aligned.S, tpl, fit.X, fitted);
+  out.labels = std::move(transferred.labels);
+  clean_labels(out.labels, transferred.nearest, topo, face_geometry(V, F).area);
   out.region_names = tpl.planes;
   finding.report(0);
   out.landmarks = transfer_landmarks(scan, aligned.S, fit, options);

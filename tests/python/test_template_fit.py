@@ -73,9 +73,9 @@ def test_labels_agree_between_identities():
     a, b = per_vertex
     on_face = (a >= 0) | (b >= 0)
     agree = area[on_face & (a == b)].sum() / area[on_face].sum()
-    # The issue asks for 90%; the fit reaches 81% on these two (borders move by a few mm between
+    # The issue asks for 90%; the fit reaches 83% on these two (borders move by a few mm between
     # identities), so this guards what there is.
-    assert agree >= 0.78, agree
+    assert agree >= 0.80, agree
 
 
 def test_cutting_off_the_back_of_the_head_leaves_the_face_where_it_was():
@@ -94,11 +94,13 @@ def test_cutting_off_the_back_of_the_head_leaves_the_face_where_it_was():
     assert max(moved_mm.values()) <= 4.0, moved_mm  # 2.7 now
 
 
-@pytest.mark.parametrize("n_vertices, worst", [(12000, 0.8), (100000, 0.9)])
-def test_planes_mirror_on_a_symmetric_head(n_vertices, worst):
-    """Every left/right pair within 10% of each other's area (the issue's target) at 100k, a scan's
-    usual resolution: 0.97 / 0.95 at the worst pair on seeds 0 / 1. A 12k scan has few triangles
-    to a small plane (a nose wing), so its random triangulation shows: 0.83 / 0.79 there."""
+@pytest.mark.parametrize("n_vertices", [12000, 100000])
+def test_planes_mirror_on_a_symmetric_head(n_vertices):
+    """Every left/right pair within 10% of each other's area (the issue's target): at the worst
+    pair 0.96 / 0.96 on seeds 0 / 1 at 12k, 0.98 / 0.96 at 100k. (0.83 / 0.79 at 12k while the
+    nostrils' insides, which the template does not reach, went to whichever plane the island merge
+    reached first: most of a nose wing's area on one side.)"""
+    worst = 0.9
     V, F, _ = shared_or_skip(face_scans.face_scan, 0, n_vertices, tilt=0.0, identity_scale=0.0)
     r = lanteri.fit_template(V, F)
     labels = np.asarray(r.labels)

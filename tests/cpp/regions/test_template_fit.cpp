@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+#include "mesh/spatial.h"
 #include "regions/deformation_graph.h"
 #include "regions/face_template.h"
 #include "regions/template_fit.h"
@@ -23,6 +24,35 @@ TEST(FaceTemplate, HasItsPlanesAndLandmarks) {
   for (int k = 0; k < 32; ++k) EXPECT_GT(faces[size_t(k)], 10) << t.planes[size_t(k)];
   EXPECT_EQ(t.landmarks.size(), landmark_names().size());
   EXPECT_NEAR(t.head_height, 22.0, 1.5);  // cm, chin to crown
+}
+
+// The plane fields a fit reads inside the triangles give each triangle's centre its own plane
+// (but along the face's outline, which they draw through the triangles), and mirror images get
+// twin planes.
+TEST(FaceTemplate, PlaneFieldsAgreeWithTheTrianglesAndMirror) {
+  const FaceTemplate& t = face_template();
+  const Vec3 centre = Vec3::Constant(1.0 / 3.0);
+  int differ = 0, inner_differ = 0;
+  for (int f = 0; f < int(t.F.rows()); ++f) {
+    const int plane = template_plane_at(t, f, centre);
+    if (plane == t.labels[size_t(f)]) continue;
+    ++differ;
+    inner_differ += plane >= 0 && t.labels[size_t(f)] >= 0;
+  }
+  EXPECT_LT(differ, t.F.rows() / 100);         // 173 of 19,819, along the outline
+  EXPECT_LE(inner_differ, t.F.rows() / 1000);  // 10: where planes' seeds are about equally far
+  // A point and its mirror image: the left plane there and its right twin (or one midline plane).
+  const SurfaceIndex index(t.V, t.F);
+  int mirrored = 0, checked = 0;
+  for (int f = 0; f < int(t.F.rows()); f += 7) {
+    const Vec3 p = (t.V.row(t.F(f, 0)) + t.V.row(t.F(f, 1)) + t.V.row(t.F(f, 2))) / 3.0;
+    if (std::abs(p.x()) < 0.05) continue;
+    const SurfacePoint q = index.closest(Vec3(-p.x(), p.y(), p.z()));
+    const int a = template_plane_at(t, f, centre), b = template_plane_at(t, q.face, q.barycentric);
+    ++checked;
+    mirrored += a < 0 ? b < 0 : b >= 0 && t.twin[size_t(a)] == b;
+  }
+  EXPECT_GE(mirrored, checked - checked / 200) << checked;
 }
 
 TEST(DeformationGraph, StartsAtRestAndFollowsATranslation) {
