@@ -249,28 +249,31 @@ def test_readme_table_is_the_control_table():
 
 
 def test_sculpted_does_not_box_the_built_in_busts_lip():
-    """The main job's look: on the built-in bust's face-template planes, `sculpted` opens the
-    nearly coplanar philtrum and upper lip (7 degrees apart) without boxing the lip. With one
-    stabilizer bound for every pair they opened to 48 degrees and the upper-lip plane turned 24;
-    then 22 and 17, on a bust whose cheeks stood back from the nose and left the muzzle standing
-    out (the lip came out as a box); with the cheeks filled in beside the nose, 16 and 5, while
-    the eye-socket planes still turn 15 degrees or more."""
+    """The main job's look: on the built-in bust's face-template planes, `sculpted` turns the
+    eye-socket planes 15 degrees or more but leaves the lips a lip. Refitted on the dense output,
+    the philtrum and upper lip opened 16.5 degrees and the two lips 19.6 on the bust whose cheeks
+    stood back from the nose (the lip came out as a box); now about 6 and 9."""
     V, F, _ = lanteri.builtin_head(6)
     fit = lanteri.fit_template(V, F)
     names = list(fit.region_names)
-    s = lanteri.Stylizer(V, F, fit.labels, {lm.name: list(lm.position) for lm in fit.landmarks},
+    labels = np.asarray(fit.labels)
+    s = lanteri.Stylizer(V, F, labels, {lm.name: list(lm.position) for lm in fit.landmarks},
                          region_names=fit.region_names)  # as the CLI's main job does
     assert s.apply_look(lanteri.preset("sculpted")) == 0  # its named borders all apply
-    s.update()
-    n0, n1 = np.asarray(s.region_normals_rest), np.asarray(s.region_normals_current)
+    out = np.asarray(s.update(), dtype=np.float64)
 
     def degrees(u, v):
         return math.degrees(math.acos(float(np.clip(u @ v, -1.0, 1.0))))
 
-    philtrum, lip = names.index("philtrum"), names.index("upper_lip")
-    assert degrees(n0[philtrum], n0[lip]) < 10  # the case: nearly coplanar at rest
-    assert degrees(n1[philtrum], n1[lip]) < 20
-    assert degrees(n0[lip], n1[lip]) < 10
+    def plane(P, name):  # the area-weighted normal of a plane's faces
+        T = P[F[labels == names.index(name)]]
+        n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]).sum(0)
+        return n / np.linalg.norm(n)
+
+    for a, b in (("philtrum", "upper_lip"), ("upper_lip", "lower_lip")):
+        opened = degrees(plane(out, a), plane(out, b)) - degrees(plane(V, a), plane(V, b))
+        assert abs(opened) < 12, (a, b, opened)
+    n0, n1 = np.asarray(s.region_normals_rest), np.asarray(s.region_normals_current)
     sockets = [names.index(f"{p}_eye_socket_{side}") for p in ("upper", "lower") for side in "lr"]
     assert min(degrees(n0[r], n1[r]) for r in sockets) > 15
 
