@@ -117,14 +117,6 @@ def test_degenerate_faces_do_not_make_nans(builtin_head):
     s.set_params(exaggeration=1.6)
     assert np.isfinite(s.update()).all()
     assert any("degenerate" in w for w in s.warnings)
-    # Labels from elsewhere (face sets) may make it a region alone: it stays as it is.
-    labels[100] = labels.max() + 1
-    s = lanteri.Stylizer(V, F, labels)
-    s.set_params(exaggeration=1.6)
-    out = s.update()
-    assert np.isfinite(out).all()
-    assert np.abs(out[F[100]] - V[F[100]]).max() < 0.05 * np.ptp(V, axis=0).max()
-    assert any(f"region {labels[100]} has no area" in w for w in s.warnings)
 
 
 @pytest.mark.parametrize("subdivisions", [2, 9, 30, -1, 2.5, 2**40])

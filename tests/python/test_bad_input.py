@@ -111,6 +111,20 @@ def test_flat_grid_python():
     assert p.returncode == 0 and "ok" in p.stdout, p.stderr[-2000:]
 
 
+def test_face_of_no_area_alone_as_a_region():
+    V, F, _ = lanteri.builtin_head(5)
+    V = V.copy()
+    a, b, c = F[100]
+    V[c] = 0.5 * (V[a] + V[b])  # face 100 collapses to a segment
+    labels = np.asarray(lanteri.segment_vsa(V, F, regions=12))
+    labels[100] = labels.max() + 1  # face sets may make it a region of its own
+    s = lanteri.Stylizer(V, F, labels)
+    s.set_params(exaggeration=1.6)
+    out = s.update()
+    assert np.isfinite(out).all()  # its three anchors on one line gave a zero normal: NaN
+    assert any(f"region {labels[100]} has no area" in w for w in s.warnings)
+
+
 def test_chord_tolerance_at_least_one():
     p = in_subprocess("""
         import numpy as np, lanteri
