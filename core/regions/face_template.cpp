@@ -36,11 +36,10 @@ FaceTemplate parse_face_template() {
   t.vertex_face_margin = j.at("vertex_face_margin").get<std::vector<float>>();
   t.twin.resize(t.planes.size());
   for (size_t p = 0; p < t.planes.size(); ++p) {
-    const std::string& name = t.planes[p];
-    const bool paired = name.size() > 2 && (name.compare(name.size() - 2, 2, "_l") == 0 ||
-                                            name.compare(name.size() - 2, 2, "_r") == 0);
-    const std::string other =
-        paired ? name.substr(0, name.size() - 1) + (name.back() == 'l' ? "r" : "l") : name;
+    std::string other = t.planes[p];  // "x_l" <-> "x_r"; a midline plane is its own twin
+    const size_t n = other.size();
+    if (n > 2 && other[n - 2] == '_' && (other[n - 1] == 'l' || other[n - 1] == 'r'))
+      other[n - 1] = other[n - 1] == 'l' ? 'r' : 'l';
     const auto it = std::find(t.planes.begin(), t.planes.end(), other);
     t.twin[p] = it == t.planes.end() ? int(p) : int(it - t.planes.begin());
   }
@@ -62,18 +61,21 @@ int template_plane_at(const FaceTemplate& t, int face, const Vec3& barycentric) 
   if (!(margin > 0)) return -1;
   // Each corner's planes are candidates; a corner that does not list one is at least as far from
   // it as from its own farthest listed plane.
+  auto slot = [&](int corner, int plane) {  // where the corner lists the plane, or N
+    const auto& planes = t.vertex_planes[size_t(t.F(face, corner))];
+    return int(std::find(planes.begin(), planes.end(), plane) - planes.begin());
+  };
   int best = -1;
   double best_distance = 0;
   for (int c = 0; c < 3; ++c)
     for (int i = 0; i < N; ++i) {
       const int plane = t.vertex_planes[size_t(t.F(face, c))][size_t(i)];
+      if ((c > 0 && slot(0, plane) < N) || (c > 1 && slot(1, plane) < N))
+        continue;  // an earlier corner's candidate, already weighed
       double d = 0;
       for (int k = 0; k < 3; ++k) {
-        const auto& planes = t.vertex_planes[size_t(t.F(face, k))];
         const auto& distances = t.vertex_plane_distances[size_t(t.F(face, k))];
-        const auto at = std::find(planes.begin(), planes.end(), plane);
-        d += barycentric[k] *
-             (at == planes.end() ? distances[N - 1] : distances[size_t(at - planes.begin())]);
+        d += barycentric[k] * distances[size_t(std::min(slot(k, plane), N - 1))];
       }
       if (best < 0 || d < best_distance) best = plane, best_distance = d;
     }

@@ -108,9 +108,9 @@ CoarseSolver::CoarseSolver(const Abstraction& abstraction,
   rest_normal_.assign(size_t(K), Vec3::UnitZ());
   rest_centroid_.assign(size_t(K), Vec3::Zero());
   for (int r = 0; r < K; ++r) {
-    plane_of(r, x_, rest_normal_[size_t(r)], rest_centroid_[size_t(r)]);
+    const double span = plane_of(r, x_, rest_normal_[size_t(r)], rest_centroid_[size_t(r)]);
     // A region whose anchors all lie on one line (a lone sliver face) has no plane to turn.
-    if (region_active_[size_t(r)] && !spans_area(r)) region_active_[size_t(r)] = 0;
+    if (span < 0.5) region_active_[size_t(r)] = 0;
   }
   w_dihedral_.assign(adj.size(), 0.0);
   w_planarity_.assign(size_t(K), 0.0);
@@ -156,11 +156,11 @@ RegionShape CoarseSolver::shape_for(int region, std::map<int, int>& local,
   return region_shape(abs_, region, block_indexer(local, blocks, x_));
 }
 
-void CoarseSolver::plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const {
+double CoarseSolver::plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const {
   if (abs_.region_loop_edges[size_t(region)].empty()) {
     n = abs_.plane_normal.row(region);
     c = abs_.plane_centroid.row(region);
-    return;
+    return 1.0;
   }
   std::map<int, int> local;
   std::vector<const double*> blocks;
@@ -168,17 +168,10 @@ void CoarseSolver::plane_of(int region, const std::vector<double>& x, Vec3& n, V
   double nn[3], cc[3], area;
   region_normal(s, blocks.data(), eps2_, nn);
   region_centroid_area(s, blocks.data(), eps2_, cc, &area);
-  n = Vec3(nn[0], nn[1], nn[2]).normalized();
+  const Vec3 loop(nn[0], nn[1], nn[2]);  // |loop| < 1 by the eps2 it adds: about 0 for a line
+  n = loop.normalized();
   c = Vec3(cc[0], cc[1], cc[2]);
-}
-
-bool CoarseSolver::spans_area(int region) const {
-  std::map<int, int> local;
-  std::vector<const double*> blocks;
-  const RegionShape s = region_shape(abs_, region, block_indexer(local, blocks, x_));
-  double n[3];
-  region_normal(s, blocks.data(), eps2_, n);  // |n| < 1 by the eps2 it adds: about 0 for a line
-  return n[0] * n[0] + n[1] * n[1] + n[2] * n[2] > 0.25;
+  return loop.norm();
 }
 
 void CoarseSolver::quadrature_weights() {

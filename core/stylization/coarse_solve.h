@@ -179,9 +179,9 @@ class CoarseSolver {
   void apply_weights(bool rest);
   void solve_rest();
   RegionShape shape_for(int region, std::map<int, int>& local, std::vector<double*>& blocks);
-  void plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const;
-  // Whether the region's anchor loop at rest encloses an area (not all on one line).
-  bool spans_area(int region) const;
+  // The region's plane at x; returns how far its anchor loop spans an area: about 1, about 0
+  // when the anchors lie on one line.
+  double plane_of(int region, const std::vector<double>& x, Vec3& n, Vec3& c) const;
   SolveReport run(bool rest, int max_iterations = kSolveIterations);
   double warm_radius_ = 0;  // the last warm solve's final trust-region radius (0: none yet)
 
