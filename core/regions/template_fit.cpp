@@ -36,6 +36,19 @@ constexpr int kStepsPerIteration = 2;  // Levenberg-Marquardt steps per correspo
 constexpr double kPointWeight = 0.02, kPlaneWeight = 1.0;
 constexpr double kRotationFloor = 0.2, kSmoothnessFloor = 0.2;
 
+// The user landmarks that steer the alignment and the fit: all but the ear bases. The template
+// has no ears (scripts/make_face_template.py: its ear bases lie on its smooth sides, where an ear
+// would join), so an artist's ear base, on their scan's tragus, can sit centimetres from it: on
+// the built-in bust, 3.3 cm below and behind. Given to the alignment, the built-in bust's
+// fifteen landmarks turned the start far enough that 42 % of the face found the bust before
+// bending (a warning that it may not be a face). The ear bases still come back as given.
+std::map<std::string, Vec3> steering_landmarks(const std::map<std::string, Vec3>& landmarks) {
+  std::map<std::string, Vec3> out;
+  for (const auto& [name, p] : landmarks)
+    if (name.rfind("ear_base", 0) != 0) out.emplace(name, p);
+  return out;
+}
+
 // Template frame -> scan frame: y = s R x + t.
 struct Similarity {
   double s = 1.0;
@@ -275,11 +288,12 @@ Alignment align(const Scan& scan, const FaceTemplate& tpl, const TemplateFitOpti
     return coverage(match(scan, S, N.X, N.N, kInlier * H), N.on_face, 0.5 * kInlier * H);
   };
   Alignment best;
-  if (options.landmarks.size() >= 3) {
+  const auto steering = steering_landmarks(options.landmarks);
+  if (steering.size() >= 3) {
     // From the user's landmarks: Umeyama from the template's to theirs.
-    Eigen::Matrix3Xd src(3, Eigen::Index(options.landmarks.size())), dst = src;
+    Eigen::Matrix3Xd src(3, Eigen::Index(steering.size())), dst = src;
     int i = 0;
-    for (const auto& [name, p] : options.landmarks) {
+    for (const auto& [name, p] : steering) {
       src.col(i) = landmark_position(tpl.V, tpl.F, tpl.landmarks.at(name));
       dst.col(i++) = p;
     }
@@ -365,7 +379,7 @@ NonrigidFit fit_nonrigid(const Scan& scan, const Similarity& S, const FaceTempla
   std::vector<DeformationGraph::Binding> bindings(size_t(tpl.V.rows()));
   for (Eigen::Index v = 0; v < tpl.V.rows(); ++v) bindings[size_t(v)] = graph.bind(tpl.V.row(v));
   std::vector<DeformationGraph::Target> user;
-  for (const auto& [name, p] : options.landmarks) {
+  for (const auto& [name, p] : steering_landmarks(options.landmarks)) {
     DeformationGraph::Target t;
     t.binding = graph.bind(landmark_position(tpl.V, tpl.F, tpl.landmarks.at(name)));
     t.target = S.to_template(p);

@@ -17,8 +17,9 @@ namespace lanteri {
 struct TemplateFitOptions {
   Vec3 up = Vec3(0, 0, 1);        // the scan's up axis (Blender's default: +Z)
   Vec3 forward = Vec3(0, -1, 0);  // where the face looks (Blender's default: -Y)
-  // User landmarks, scan coordinates: three or more align the template from them, and each one
-  // holds the fit to itself.
+  // User landmarks, scan coordinates: three or more besides the ear bases align the template
+  // from them, and each of those holds the fit to itself (the template has no ears: its ear
+  // bases are too vague to steer); all come back as given.
   std::map<std::string, Vec3> landmarks;
   int iterations = 20;  // non-rigid steps; the regularization relaxes at each
 };

@@ -128,6 +128,25 @@ def test_user_landmarks_align_a_scan_with_unknown_axes():
     assert not r.fit.warnings
 
 
+def test_an_artists_ear_bases_do_not_steer_the_fit(builtin_head):
+    """The template has no ears: the built-in bust's own ear bases (on its tragus) lie 3.3 cm from
+    where the template puts them. All fifteen of its landmarks given, as the add-on gives an
+    artist's landmark groups, the fit is as good as with none, and the ear bases come back as
+    given."""
+    V, F, landmarks = builtin_head
+    alone = lanteri.fit_template(V, F)
+    given = {name: V[v] for name, v in landmarks.items()}
+    r = lanteri.fit_template(V, F, landmarks=given)
+    assert not r.fit.warnings, r.fit.warnings
+    assert r.fit.rms_relative <= 1.1 * alone.fit.rms_relative
+    assert np.mean(np.asarray(r.labels) == np.asarray(alone.labels)) >= 0.9
+    found = {lm.name: np.asarray(lm.position) for lm in r.landmarks}
+    for name in ("ear_base_l", "ear_base_r"):
+        assert np.linalg.norm(found[name] - given[name]) < 1e-9
+        assert np.linalg.norm(given[name] - {lm.name: np.asarray(lm.position)
+                                             for lm in alone.landmarks}[name]) > 2.0  # cm
+
+
 def test_the_bunny_is_not_a_face(bunny):
     V, F = bunny
     r = lanteri.fit_template(V, F, up="y", forward="z", iterations=2)
