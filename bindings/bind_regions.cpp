@@ -42,14 +42,19 @@ void bind_template_fit(py::module_& m) {
   m.attr("TEMPLATE_FIT_ITERATIONS") = TemplateFitOptions().iterations;
   m.def(
       "fit_template",
-      [](VRef V_in, FRef F_in, const std::string& up, const std::string& forward,
+      [](VRef V_in, FRef F_in, py::handle up, py::handle forward,
          const std::map<std::string, Vec3>& landmarks, int iterations, py::object progress) {
         const MatrixX3d V = V_in;  // copies, as in segment_vsa
         const MatrixX3i F = F_in;
         check_arrays(V, F);
         TemplateFitOptions o;
-        o.up = parse_axis(up);
-        o.forward = parse_axis(forward);
+        // An axis name ("z", "-y") or a direction (three numbers, the add-on's from the object's
+        // rotation).
+        auto axis = [](py::handle a) {
+          return py::isinstance<py::str>(a) ? parse_axis(a.cast<std::string>()) : a.cast<Vec3>();
+        };
+        o.up = axis(up);
+        o.forward = axis(forward);
         o.landmarks = landmarks;
         o.iterations = iterations;
         const Progress report = python_progress(progress);

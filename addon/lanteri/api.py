@@ -99,23 +99,36 @@ Cancelled = _core.Cancelled
 AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
-def fit_template(V, F, up: str = "z", forward: str = "-y", landmarks=None, progress=None,
+def _axis(name, axis):
+    """An axis name ("z", "-y", "+x") as given, or a direction as three finite numbers."""
+    if isinstance(axis, str):
+        if axis.lower().lstrip("+") not in AXES:
+            raise ValueError(f"{name} must be one of {', '.join(AXES)} or three numbers, "
+                             f"got {axis!r}")
+        return axis
+    d = np.asarray(axis, dtype=float)
+    if d.shape != (3,) or not np.isfinite(d).all() or not np.linalg.norm(d) > 0:
+        raise ValueError(f"{name} must be one of {', '.join(AXES)} or three numbers (not all "
+                         f"zero), got {axis!r}")
+    return d
+
+
+def fit_template(V, F, up="z", forward="-y", landmarks=None, progress=None,
                  iterations: int | None = None) -> FitResult:
     """Segments a head scan into the 32 planes of the head by fitting the face template.
 
-    ``up``/``forward``: the scan's axes (Blender's default: the face looks along -Y, Z up), any
-    unit. ``landmarks``: {name: [x, y, z]} in scan coordinates; three or more align the template
-    from them, and each holds the fit. ``progress(fraction, stage)`` is called as it goes and
-    cancels it (raising ``Cancelled``) by returning False. ``iterations``: non-rigid steps (the
-    core's default when None).
+    ``up``/``forward``: the scan's axes, as names ("z", "-y": Blender's default, the face looks
+    along -Y with Z up) or directions (three numbers each, perpendicular), any unit.
+    ``landmarks``: {name: [x, y, z]} in scan coordinates; three or more (besides the ear bases)
+    align the template from them, and each of those holds the fit. ``progress(fraction, stage)``
+    is called as it goes and cancels it (raising ``Cancelled``) by returning False.
+    ``iterations``: non-rigid steps (the core's default when None).
 
     Returns ``labels`` (#F plane per face, -1 outside), ``region_names``, ``landmarks`` (name,
     position, face, barycentric, vertex), ``fit`` (rms, p95, head_height, *_relative, coverage,
     warnings), ``fitted_template`` and ``template_faces``.
     """
-    for name, axis in (("up", up), ("forward", forward)):
-        if str(axis).lower().lstrip("+") not in AXES:
-            raise ValueError(f"{name} must be one of {', '.join(AXES)}, got {axis!r}")
+    up, forward = _axis("up", up), _axis("forward", forward)
     points = {}
     for name, p in (landmarks or {}).items():
         if name not in LANDMARK_NAMES:
@@ -128,7 +141,7 @@ def fit_template(V, F, up: str = "z", forward: str = "-y", landmarks=None, progr
         iterations = _core.TEMPLATE_FIT_ITERATIONS
     if int(iterations) != iterations or iterations < 1:
         raise ValueError(f"iterations must be a positive whole number, got {iterations!r}")
-    return _core.fit_template(_vertices(V), _faces(F), str(up), str(forward), points,
+    return _core.fit_template(_vertices(V), _faces(F), up, forward, points,
                               int(iterations), _progress(progress))
 
 

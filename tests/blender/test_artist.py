@@ -690,6 +690,57 @@ def test_face_template_segments_a_head_and_finds_landmarks(head):
     assert bpy.ops.lanteri.update() == {"FINISHED"}, head.lanteri.error
 
 
+def test_the_face_template_sees_the_head_as_the_viewport_shows_it(head):
+    """Scans often come in lying down or turned, and the artist turns the object upright: Segment
+    fits the template along the scene's axes (face towards -Y, top towards +Z), so a mesh lying
+    on its back, facing +X or upside down in its own coordinates gets the planes an upright one
+    gets, with no warning. The head's own landmark groups (ear bases on its tragus) are kept."""
+    import math
+
+    from mathutils import Matrix
+
+    from lanteri.blender import regions
+
+    if not regions.template_available():
+        pytest.skip("this build has no lanteri.fit_template")
+    head.lanteri.method = "TEMPLATE"
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
+    assert "face template" not in head.lanteri.warning, head.lanteri.warning
+
+    def segment_by_the_axes_alone():  # Segment leaves the landmarks it found as groups
+        for group in list(head.vertex_groups):
+            head.vertex_groups.remove(group)
+        assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
+
+    segment_by_the_axes_alone()
+    upright = live.meshio.polygon_labels(head)
+    for axis, degrees in (("X", 90), ("Z", 90), ("Y", 180)):
+        turn = Matrix.Rotation(math.radians(degrees), 4, axis)
+        head.data.transform(turn.inverted())  # the mesh as it came in ...
+        head.matrix_world = turn              # ... and the object turned upright
+        segment_by_the_axes_alone()
+        assert "face template" not in head.lanteri.warning, (axis, head.lanteri.warning)
+        assert np.mean(live.meshio.polygon_labels(head) == upright) >= 0.97, axis
+        head.data.transform(turn)
+        head.matrix_world = Matrix.Identity(4)
+
+
+def test_a_face_template_warning_says_what_to_do_in_blender():
+    """A sphere is no face: the warning's advice is Blender's (turn the object, mark landmark
+    groups), not the command line's flags."""
+    from lanteri.blender import regions
+
+    if not regions.template_available():
+        pytest.skip("this build has no lanteri.fit_template")
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=64, ring_count=32, radius=0.1)
+    sphere = bpy.context.active_object
+    sphere.lanteri.method = "TEMPLATE"
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, sphere.lanteri.error
+    warning = sphere.lanteri.warning
+    assert "may not be a face" in warning and "Front view" in warning, warning
+    assert "--up" not in warning and '"Lanteri: nose_tip"' in warning, warning
+
+
 def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_path):
     """Segmented by the face template, the region list shows plane names; `sculpted` names its
     eight brow/cheekbone-to-eye-socket borders, which get their scale here; Save Look writes the

@@ -128,6 +128,21 @@ def test_user_landmarks_align_a_scan_with_unknown_axes():
     assert not r.fit.warnings
 
 
+def test_axes_as_directions_align_a_scan_turned_by_any_angle():
+    """up/forward as three numbers each (the add-on's, from the object's rotation): a scan turned
+    40 degrees about X fits as well as an upright one; a zero direction is refused."""
+    V, F, landmarks = shared_or_skip(face_scans.face_scan, 5, 12000, tilt=0.0)
+    a = np.radians(40.0)
+    R = np.array([[1.0, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    V = np.ascontiguousarray(V @ R.T)
+    r = lanteri.fit_template(V, F, up=R @ [0, 0, 1.0], forward=R @ [0, -1.0, 0])
+    errors = face_scans.landmark_errors_mm(r, V, landmarks, "cm")
+    assert np.mean(list(errors.values())) <= 4.0, errors
+    assert not r.fit.warnings
+    with pytest.raises(ValueError, match="three numbers"):
+        lanteri.fit_template(V, F, up=[0, 0, 0])
+
+
 def test_an_artists_ear_bases_do_not_steer_the_fit(builtin_head):
     """The template has no ears: the built-in bust's own ear bases (on its tragus) lie 3.3 cm from
     where the template puts them. All fifteen of its landmarks given, as the add-on gives an

@@ -40,6 +40,20 @@ class Request:
                                    "(or choose another method).")
             self.face_sets = face_sets
         self.landmarks = meshio.read_landmarks(obj)
+        self.up, self.forward = view_axes(obj)
+
+
+def view_axes(obj):
+    """The mesh's up and forward directions as the artist sees the object: the top of the head
+    towards the scene's +Z and the face towards -Y (it looks at you in Front view, Numpad 1),
+    whatever the object's rotation, in the mesh's own coordinates."""
+    M = np.array(obj.matrix_world.to_3x3(), dtype=float)
+    if not np.isfinite(M).all() or abs(np.linalg.det(M)) < 1e-12:
+        return "z", "-y"  # a flattened object: its own axes
+    up, forward = np.linalg.solve(M, [0.0, 0.0, 1.0]), np.linalg.solve(M, [0.0, -1.0, 0.0])
+    up /= np.linalg.norm(up)
+    forward -= forward.dot(up) * up  # a sheared or unevenly scaled object: perpendicular again
+    return up, forward / np.linalg.norm(forward)
 
 
 def _field(item, name, default=None):
@@ -58,10 +72,17 @@ def _found_landmarks(found):
             yield str(name), int(vertex)
 
 
+# The core's advice names the command line's flags; in Blender the axes are the view's.
+_AXES_ADVICE = ("(check --up/--forward, or give three landmarks)",
+                "(turn the object so that the face looks at you in Front view, Numpad 1, with the "
+                "top of the head up; or mark three landmarks as vertex groups named "
+                "\"Lanteri: nose_tip\", \"Lanteri: chin_tip\"...)")
+
+
 def _fit_warnings(quality):
     warnings = _field(quality, "warnings") or []
     single = _field(quality, "warning")
-    return ([single] if single else []) + [str(w) for w in warnings]
+    return [str(w).replace(*_AXES_ADVICE) for w in ([single] if single else []) + list(warnings)]
 
 
 def prepare(obj):
@@ -79,7 +100,7 @@ def compute(request, job=None):
     label_names = []
     if request.method == "TEMPLATE":
         known = {name: data.V[vertex].tolist() for name, vertex in request.landmarks.items()}
-        fit = core.package().fit_template(data.V, data.F, up="z", forward="-y",
+        fit = core.package().fit_template(data.V, data.F, up=request.up, forward=request.forward,
                                           landmarks=known or None, progress=progress)
         tri_labels = np.asarray(fit.labels, dtype=np.int32)
         landmarks = {name: vertex for name, vertex in _found_landmarks(fit.landmarks)
