@@ -226,13 +226,19 @@ void bind_regions(py::module_& m) {
                                const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
                                return a.region_anchors;
                              })
+      .def_property_readonly("folded_regions",
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+                               return a.folded_regions;
+                             })
       .def_property_readonly("warnings", [](py::handle a) {
         return initialised<Abstraction>(a, "Abstraction").warnings;
       });
 
   m.def(
       "abstract",
-      [](VRef V_in, FRef F_in, const std::vector<int>& labels, double chord_tolerance) {
+      [](VRef V_in, FRef F_in, const std::vector<int>& labels, double chord_tolerance,
+         const std::vector<std::string>& names) {
         const MatrixX3d V = V_in;  // copies, as in segment_vsa
         const MatrixX3i F = F_in;
         check_arrays(V, F);
@@ -240,9 +246,11 @@ void bind_regions(py::module_& m) {
         SurfaceTopology topo(F, int(V.rows()));
         AbstractionOptions o;
         o.chord_tolerance = chord_tolerance;
+        o.label_names = names;
         return std::make_shared<Abstraction>(build_abstraction(V, F, topo, labels, o));
       },
-      py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("chord_tolerance") = 0.2);
+      py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("chord_tolerance") = 0.2,
+      py::arg("names") = std::vector<std::string>{});
 }
 
 }  // namespace lanteri::bindings

@@ -330,7 +330,9 @@ int run_segment(const Args& a) {
     seconds["vsa"] = since(t);
   }
   t = Clock::now();
-  const Abstraction abs = build_abstraction(m.V, m.F, topo, labels);
+  AbstractionOptions abstraction_options;
+  abstraction_options.label_names = fit.region_names;  // the template's planes name its folds
+  const Abstraction abs = build_abstraction(m.V, m.F, topo, labels, abstraction_options);
   seconds["abstraction"] = since(t);
   t = Clock::now();
   save_mesh(a.output, m.V, m.F, &abs.graph.labels);
@@ -471,7 +473,9 @@ int run_stylize(const Args& a) {
   }
 
   t = Clock::now();
-  Stylizer stylizer(m.V, m.F, labels, landmarks);
+  AbstractionOptions abstraction_options;
+  abstraction_options.label_names = region_names;
+  Stylizer stylizer(m.V, m.F, labels, landmarks, abstraction_options);
   seconds["setup"] = since(t);
   stylizer.set_region_names(region_names);  // looks may name the template's planes
   if (const int skipped = stylizer.apply_look(look))

@@ -150,10 +150,14 @@ def face_template():
     return _core.face_template()
 
 
-def abstract(V, F, labels, chord_tolerance: float = 0.2) -> Abstraction:
-    """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles."""
+def abstract(V, F, labels, chord_tolerance: float = 0.2, names=()) -> Abstraction:
+    """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles.
+
+    ``names``: the labels' plane names (``FitResult.region_names``), for the warnings: a plane
+    that folds over in its own plane is named, with no advice to ask for more regions."""
     F = _faces(F)
-    return _core.abstract(_vertices(V), F, _labels(labels, F), float(chord_tolerance))
+    return _core.abstract(_vertices(V), F, _labels(labels, F), float(chord_tolerance),
+                          [str(n) for n in names])
 
 
 def builtin_head(subdivisions: int = 6):

@@ -72,6 +72,38 @@ double segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
   return (p - (a + t * ab)).norm();
 }
 
+// The warning for regions that fold over in their own plane. Named planes (the face template's)
+// are told by name, with no advice: their number is the template's, so more regions would not do.
+std::string fold_warning(const Abstraction& abs, const std::vector<int>& labels,
+                         const AbstractionOptions& options) {
+  const auto& folded = abs.folded_regions;
+  auto told = [](const std::string& who, bool one) {
+    return who +
+           (one ? " has borders that cross in its own plane (it folds"
+                : " have borders that cross in their own plane (they fold") +
+           " over, as around an eye's or the mouth's opening): " + (one ? "its" : "their") +
+           " display triangles may overlap";
+  };
+  if (options.label_names.empty())
+    return told(std::to_string(folded.size()) + (folded.size() == 1 ? " region" : " regions"),
+                folded.size() == 1) +
+           "; ask for more regions, or split the face sets: smaller ones fold less";
+  const std::vector<int> source = region_sources(abs.graph, labels);
+  std::vector<std::string> names;
+  for (int r : folded) {
+    const int l = source[size_t(r)];
+    const bool named =
+        l >= 0 && l < int(options.label_names.size()) && !options.label_names[size_t(l)].empty();
+    names.push_back(named ? options.label_names[size_t(l)] : "region " + std::to_string(r));
+  }
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  std::string list;
+  for (size_t k = 0; k < names.size(); ++k)
+    list += (k == 0 ? "" : k + 1 == names.size() ? " and " : ", ") + names[k];
+  return told(list, names.size() == 1);
+}
+
 }  // namespace
 
 Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo,
@@ -267,7 +299,8 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
       list.erase(std::unique(list.begin(), list.end()), list.end());
     }
 
-    int folded = 0, collinear = 0;
+    std::vector<int> folded;
+    int collinear = 0;
     std::set<std::pair<size_t, int>> crossing;  // (polyline, segment) to split
     for (int r = 0; r < K; ++r) {
       if (abs.region_loop_edges[size_t(r)].empty() || abs.plane_normal.row(r).isZero()) continue;
@@ -303,7 +336,7 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
         abs.triangle_region.push_back(r);
       }
       if (!bad) continue;
-      ++folded;
+      folded.push_back(r);
       // Which segments cross (sharing no anchor) in the plane.
       auto orient = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                        const Eigen::Vector2d& p) {
@@ -326,7 +359,7 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
     }
     // Splitting stops helping where a region truly wraps around (no plane sees it unfolded).
     bool changed = false;
-    if (folded && pass < kMaxFoldPasses && crossing.size() < previous_crossings)
+    if (!folded.empty() && pass < kMaxFoldPasses && crossing.size() < previous_crossings)
       for (auto it = crossing.rbegin(); it != crossing.rend(); ++it) {  // back to front
         const auto [bi, seg] = *it;
         const int i0 = split[bi][size_t(seg)], i1 = split[bi][size_t(seg) + 1];
@@ -338,13 +371,12 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
     previous_crossings = crossing.size();
     if (!changed) {
       if (collinear)
-        abs.warnings.push_back(std::to_string(collinear) +
-                               " regions have all their anchors on one line; they get no display "
-                               "triangles (use fewer regions on flat parts)");
-      if (folded)
-        abs.warnings.push_back(std::to_string(folded) +
-                               " regions have borders that cross in their own plane; their display "
-                               "triangles may overlap (use more regions)");
+        abs.warnings.push_back(
+            std::to_string(collinear) +
+            " regions have all their anchors on one line; they get no display triangles" +
+            (options.label_names.empty() ? " (use fewer regions on flat parts)" : ""));
+      abs.folded_regions = folded;
+      if (!folded.empty()) abs.warnings.push_back(fold_warning(abs, labels, options));
       break;
     }
   }

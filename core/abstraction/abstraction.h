@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "mesh/mesh.h"
@@ -15,6 +16,10 @@ struct AbstractionOptions {
   // An extra anchor goes where a border drifts from its chord by more than this fraction of
   // sqrt(area) of the smaller region beside it.
   double chord_tolerance = 0.2;
+  // Names of the labels (the face template's planes, names[l] for label l), or empty: labels
+  // chosen by geometry (VSA) or by hand. Only the warnings read them: a fold in a named plane is
+  // told by the plane's name, and not met with advice to ask for more regions.
+  std::vector<std::string> label_names;
 };
 
 // A coarse border edge: two consecutive anchors along a border polyline.
@@ -38,6 +43,10 @@ struct Abstraction {
   MatrixX3d plane_normal;    // #K region plane normals n_r (Eq. 1, area-weighted, unit)
   MatrixX3d plane_centroid;  // #K region centroids c_r (area-weighted triangle centroids)
   std::vector<std::vector<int>> border_anchor_index;  // per polyline: positions of its anchors
+  // Regions whose anchor loop crosses itself in their plane, where no split of a border mended
+  // it (a region folded over an eye's opening, or wrapped around a bend): their triangles may
+  // overlap in the plane.
+  std::vector<int> folded_regions;
   std::vector<std::string> warnings;
 };
 

@@ -8,7 +8,9 @@ import json
 import math
 import os
 import subprocess
+import sys
 import types
+from pathlib import Path
 
 import bpy
 import lanteri
@@ -739,6 +741,34 @@ def test_a_face_template_warning_says_what_to_do_in_blender():
     warning = sphere.lanteri.warning
     assert "may not be a face" in warning and "Front view" in warning, warning
     assert "--up" not in warning and '"Lanteri: nose_tip"' in warning, warning
+
+
+def test_a_template_plane_that_folds_is_named_in_the_panel():
+    """A scan made from the ICT head (../shared) whose mouth corner folds over in its own plane
+    at the mouth's opening: the panel names the plane as the plane list does, with no advice to
+    ask for more regions (the face template has 32)."""
+    from lanteri.blender import regions
+
+    if not regions.template_available():
+        pytest.skip("this build has no lanteri.fit_template")
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python"))
+    import face_scans
+    import meshgen
+
+    try:
+        V, F, _ = face_scans.face_scan(21, 12000)
+    except meshgen.SharedDataMissing as missing:
+        pytest.skip(str(missing))
+    mesh = bpy.data.meshes.new("scan")
+    mesh.from_pydata(V.tolist(), [], F.tolist())
+    obj = bpy.data.objects.new("scan", mesh)
+    bpy.context.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    obj.lanteri.method = "TEMPLATE"
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
+    warning = obj.lanteri.warning
+    assert "mouth corner r" in warning.lower() and "borders that cross" in warning, warning
+    assert "more regions" not in warning, warning
 
 
 def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_path):
