@@ -47,9 +47,11 @@ void bind_stylizer(py::module_& m) {
   py::class_<Stylizer>(m, "Stylizer")
       .def(py::init([](VRef V, FRef F, const std::vector<int>& labels,
                        const std::map<std::string, Landmark>& landmarks, double chord_tolerance,
-                       double default_width, int levels, py::object progress) {
+                       double default_width, int levels, py::object progress,
+                       const std::vector<std::string>& label_names) {
              AbstractionOptions a;
              a.chord_tolerance = chord_tolerance;
+             a.label_names = label_names;  // the warnings name the template's planes
              PyramidOptions p;
              p.default_width = default_width;
              p.levels = levels;
@@ -62,7 +64,7 @@ void bind_stylizer(py::module_& m) {
            }),
            py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("landmarks"),
            py::arg("chord_tolerance") = 0.2, py::arg("default_width") = 0.03, py::arg("levels") = 9,
-           py::arg("progress") = py::none())
+           py::arg("progress") = py::none(), py::arg("label_names") = std::vector<std::string>{})
       .def("set_params",
            [](py::handle self, const py::kwargs& kw) {
              Stylizer& s = checked(self);

@@ -224,15 +224,19 @@ class Stylizer:
         """``progress(fraction, stage)`` is called through the set-up (several times within its
         long stages) and cancels it, raising ``Cancelled``, by returning False.
         ``region_names``: the plane name of each label (``fit_template(...).region_names``), so
-        that looks naming face-template planes apply (``set_region_names``)."""
+        that looks naming face-template planes apply (``set_region_names``), and the warnings
+        name a plane that folds over in its own plane."""
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)
+        names = [] if region_names is None else list(region_names)
+        if not all(isinstance(n, str) for n in names):
+            raise TypeError("region names must be strings")
         self._impl = _core.Stylizer(V, F, labels, _landmarks(V, F, landmarks),
                                     float(chord_tolerance), float(default_width), int(levels),
-                                    _progress(progress))
+                                    _progress(progress), names)
         if region_names is not None:
-            self.set_region_names(region_names)
+            self.set_region_names(names)
 
     def set_region_names(self, names: Sequence[str]) -> None:
         """The plane name of each input label (names[l] for label l; "" unnamed): looks may then

@@ -177,6 +177,8 @@ def test_a_template_plane_that_folds_is_told_by_name():
     assert "more regions" not in warning and f"{len(named.folded_regions)} regions" not in warning
     [plain] = [w for w in lanteri.abstract(V, F, r.labels).warnings if "cross in" in w]
     assert plain.startswith(f"{len(named.folded_regions)} region") and "more regions" in plain
+    s = lanteri.Stylizer(V, F, r.labels, region_names=r.region_names)
+    assert warning in s.warnings, s.warnings
 
 
 def test_the_bunny_is_not_a_face(bunny):
