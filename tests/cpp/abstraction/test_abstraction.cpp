@@ -163,8 +163,7 @@ void expect_abstraction_invariants(const Case& c, const Abstraction& a) {
         << "triangles of region " << r << " do not tile its (simple) anchor loop";
   }
   bool warned = false;
-  for (const auto& w : a.warnings)
-    warned |= w.find("borders that cross in") != std::string::npos;
+  for (const auto& w : a.warnings) warned |= w.find("borders that cross in") != std::string::npos;
   EXPECT_EQ(warned, folded > 0) << folded << " regions fold in their plane";
   EXPECT_EQ(int(a.folded_regions.size()), folded);
   ::testing::Test::RecordProperty("folded_regions", folded);
