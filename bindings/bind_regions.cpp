@@ -231,6 +231,11 @@ void bind_regions(py::module_& m) {
                                const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
                                return a.folded_regions;
                              })
+      .def_property_readonly("fold_warning",
+                             [](py::handle self) {
+                               const Abstraction& a = initialised<Abstraction>(self, "Abstraction");
+                               return a.fold_warning;
+                             })
       .def_property_readonly("warnings", [](py::handle a) {
         return initialised<Abstraction>(a, "Abstraction").warnings;
       });

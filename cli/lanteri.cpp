@@ -366,6 +366,7 @@ int run_segment(const Args& a) {
   std::vector<std::string> warnings = report.warnings();
   warnings.insert(warnings.end(), fit.fit.warnings.begin(), fit.fit.warnings.end());
   warnings.insert(warnings.end(), abs.warnings.begin(), abs.warnings.end());
+  if (!abs.fold_warning.empty()) warnings.push_back(abs.fold_warning);  // coarse_triangles
   if (a.json) {
     json j;
     j["vertices"] = m.V.rows();

@@ -154,7 +154,8 @@ def abstract(V, F, labels, chord_tolerance: float = 0.2, names=()) -> Abstractio
     """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles.
 
     ``names``: the labels' plane names (``FitResult.region_names``), for the warnings: a plane
-    that folds over in its own plane is named, with no advice to ask for more regions."""
+    that folds over in its own plane (``folded_regions``; its coarse triangles may overlap,
+    ``fold_warning``) is named, and no advice asks for more regions."""
     F = _faces(F)
     return _core.abstract(_vertices(V), F, _labels(labels, F), float(chord_tolerance),
                           [str(n) for n in names])
@@ -224,8 +225,8 @@ class Stylizer:
         """``progress(fraction, stage)`` is called through the set-up (several times within its
         long stages) and cancels it, raising ``Cancelled``, by returning False.
         ``region_names``: the plane name of each label (``fit_template(...).region_names``), so
-        that looks naming face-template planes apply (``set_region_names``), and the warnings
-        name a plane that folds over in its own plane."""
+        that looks naming face-template planes apply (``set_region_names``), and no warning
+        asks for more or fewer regions than the template's."""
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)

@@ -82,7 +82,7 @@ std::string fold_warning(const Abstraction& abs, const std::vector<int>& labels,
            (one ? " has borders that cross in its own plane (it folds"
                 : " have borders that cross in their own plane (they fold") +
            " over, as around an eye's or the mouth's opening): " + (one ? "its" : "their") +
-           " display triangles may overlap";
+           " coarse triangles may overlap";
   };
   if (options.label_names.empty())
     return told(std::to_string(folded.size()) + (folded.size() == 1 ? " region" : " regions"),
@@ -376,7 +376,7 @@ Abstraction build_abstraction(const MatrixX3d& V, const MatrixX3i& F, const Surf
             " regions have all their anchors on one line; they get no display triangles" +
             (options.label_names.empty() ? " (use fewer regions on flat parts)" : ""));
       abs.folded_regions = folded;
-      if (!folded.empty()) abs.warnings.push_back(fold_warning(abs, labels, options));
+      if (!folded.empty()) abs.fold_warning = fold_warning(abs, labels, options);
       break;
     }
   }

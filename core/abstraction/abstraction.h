@@ -45,8 +45,11 @@ struct Abstraction {
   std::vector<std::vector<int>> border_anchor_index;  // per polyline: positions of its anchors
   // Regions whose anchor loop crosses itself in their plane, where no split of a border mended
   // it (a region folded over an eye's opening, or wrapped around a bend): their triangles may
-  // overlap in the plane.
+  // overlap in the plane. fold_warning says so (empty when none), for where the triangles are
+  // shown or written (the CLI's segment --labels-out); it is not one of the warnings, which say
+  // what changes the result.
   std::vector<int> folded_regions;
+  std::string fold_warning;
   std::vector<std::string> warnings;
 };
 

@@ -743,10 +743,11 @@ def test_a_face_template_warning_says_what_to_do_in_blender():
     assert "--up" not in warning and '"Lanteri: nose_tip"' in warning, warning
 
 
-def test_a_template_plane_that_folds_is_named_in_the_panel():
+def test_a_fold_in_the_coarse_triangles_is_not_an_artists_warning():
     """A scan made from the ICT head (../shared) whose mouth corner folds over in its own plane
-    at the mouth's opening: the panel names the plane as the plane list does, with no advice to
-    ask for more regions (the face template has 32)."""
+    at the mouth's opening: that changes only the coarse triangles, which the add-on never
+    draws, so the panel does not warn about it (it did, advising more regions of the face
+    template, which has 32)."""
     from lanteri.blender import regions
 
     if not regions.template_available():
@@ -766,9 +767,15 @@ def test_a_template_plane_that_folds_is_named_in_the_panel():
     bpy.context.view_layer.objects.active = obj
     obj.lanteri.method = "TEMPLATE"
     assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
-    warning = obj.lanteri.warning
-    assert "mouth corner r" in warning.lower() and "borders that cross" in warning, warning
-    assert "more regions" not in warning, warning
+    assert obj.lanteri.status.startswith("32 planes"), obj.lanteri.status
+    assert api_fold(V, F), "this scan's fold is the case under test"
+    assert "cross in" not in obj.lanteri.warning and "more regions" not in obj.lanteri.warning, \
+        obj.lanteri.warning
+
+
+def api_fold(V, F):
+    fit = lanteri.api.fit_template(V, F)
+    return lanteri.api.abstract(V, F, fit.labels).folded_regions
 
 
 def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_path):

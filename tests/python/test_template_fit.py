@@ -163,22 +163,24 @@ def test_an_artists_ear_bases_do_not_steer_the_fit(builtin_head):
 
 
 def test_a_template_plane_that_folds_is_told_by_name():
-    """Around the mouth's opening, a mouth corner's borders cross in its own plane on this scan.
-    With the template's names the warning names the planes and gives no advice to ask for more
-    regions (the template has 32); without them it gives that advice, as for VSA."""
+    """Around the mouth's opening, a mouth corner's borders cross in its own plane on this scan:
+    its coarse triangles may overlap there. With the template's names the fold warning names the
+    planes and gives no advice to ask for more regions (the template has 32); without them it
+    gives that advice, as for VSA. The fold changes only the coarse triangles, so it is not one of
+    the warnings (which the add-on shows) but its own, which `lanteri segment` reports with them."""
     V, F, _ = shared_or_skip(face_scans.face_scan, 21, 12000)
     r = lanteri.fit_template(V, F)
     named = lanteri.abstract(V, F, r.labels, names=r.region_names)
     assert named.folded_regions, "this scan's fold is the case under test"
     regions, labels = np.asarray(named.labels), np.asarray(r.labels)
     folded = {r.region_names[labels[regions == k][0]] for k in named.folded_regions}
-    [warning] = [w for w in named.warnings if "cross in" in w]
-    assert all(name in warning for name in folded), (folded, warning)
+    warning = named.fold_warning
+    assert all(name in warning for name in folded) and "borders that cross in" in warning, warning
     assert "more regions" not in warning and f"{len(named.folded_regions)} regions" not in warning
-    [plain] = [w for w in lanteri.abstract(V, F, r.labels).warnings if "cross in" in w]
+    plain = lanteri.abstract(V, F, r.labels).fold_warning
     assert plain.startswith(f"{len(named.folded_regions)} region") and "more regions" in plain
     s = lanteri.Stylizer(V, F, r.labels, region_names=r.region_names)
-    assert warning in s.warnings, s.warnings
+    assert not [w for w in named.warnings + s.warnings if "cross in" in w]
 
 
 def test_the_bunny_is_not_a_face(bunny):

@@ -120,8 +120,7 @@ def compute(request, job=None):
             return None
         job.report_progress(0.7, "finding the borders")
     labels = meshio.majority_per_polygon(tri_labels, data.tri_polygon, data.polygon_count)
-    abstraction = api.abstract(data.V, data.F, labels[data.tri_polygon],
-                               names=[name.replace("_", " ") for name in label_names])
+    abstraction = api.abstract(data.V, data.F, labels[data.tri_polygon])
     warnings = list(report.get("warnings", [])) + list(abstraction.warnings)
     if fit_warning:
         warnings.append(fit_warning)

@@ -162,10 +162,11 @@ void expect_abstraction_invariants(const Case& c, const Abstraction& a) {
     EXPECT_NEAR(triangle_area[size_t(r)], loop_area, 1e-6 * std::abs(loop_area))
         << "triangles of region " << r << " do not tile its (simple) anchor loop";
   }
-  bool warned = false;
-  for (const auto& w : a.warnings) warned |= w.find("borders that cross in") != std::string::npos;
-  EXPECT_EQ(warned, folded > 0) << folded << " regions fold in their plane";
+  EXPECT_EQ(a.fold_warning.find("borders that cross in") != std::string::npos, folded > 0)
+      << folded << " regions fold in their plane: " << a.fold_warning;
   EXPECT_EQ(int(a.folded_regions.size()), folded);
+  for (const auto& w : a.warnings)  // the folds change only the coarse triangles
+    EXPECT_EQ(w.find("borders that cross in"), std::string::npos) << w;
   ::testing::Test::RecordProperty("folded_regions", folded);
 }
 
