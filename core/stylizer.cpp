@@ -156,11 +156,21 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
         ++bad_vertices;
         break;
       }
-  if (bad_edges || bad_vertices)
-    throw InputError("the area to stylize is not manifold (" + std::to_string(bad_edges) +
-                     " non-manifold edges, " + std::to_string(bad_vertices) +
-                     " non-manifold vertices): merge or delete those faces first (in Blender: "
-                     "Select > Select All by Trait > Non Manifold), or label them -1");
+  if (bad_edges || bad_vertices) {
+    auto count = [](int n, const char* one, const char* many) {
+      return n ? std::to_string(n) + " non-manifold " + (n == 1 ? one : many) : std::string();
+    };
+    const std::string edges = count(bad_edges, "edge", "edges");
+    const std::string vertices = count(bad_vertices, "vertex", "vertices");
+    // Blender's Non Manifold selection takes the open boundary too by default: every edge of a
+    // scan's cut and eye openings, 863 vertices of a 100k scan whose one bowtie vertex it finds
+    // with Multiple Faces and Vertices alone.
+    throw InputError("the area to stylize is not manifold (" + edges +
+                     (edges.empty() || vertices.empty() ? "" : ", ") + vertices +
+                     "): delete or split those faces first (in Blender's Edit Mode: Select > "
+                     "Select All by Trait > Non Manifold, with only Multiple Faces and Vertices "
+                     "ticked), or label them -1");
+  }
   warnings_ = report.warnings();
   setup_seconds["topology"] = since(t0);
 

@@ -352,7 +352,9 @@ std::vector<std::string> MeshReport::warnings() const {
   add(degenerate_faces, "degenerate faces (zero area); they get no normal and no weight");
   add(nonmanifold_edges,
       "non-manifold edges (three or more faces); stylized regions must not touch them");
-  add(nonmanifold_vertices, "non-manifold vertices (faces meeting at a single point)");
+  add(nonmanifold_vertices,
+      "non-manifold vertices (faces meeting at a single point); stylized regions must not touch "
+      "them");
   add(inconsistent_edges, "edges where face orientation flips; recalculate normals outside first");
   if (components > 1) w.push_back(std::to_string(components) + " separate parts (loose pieces)");
   add(loose_vertices, "loose vertices used by no face; they are left where they are");

@@ -553,6 +553,13 @@ def test_non_manifold_mesh_is_reported_not_crashed():
             LiveSession(obj).start()
         except (LanteriError, ValueError) as error:
             assert str(error)
+    # Stylize refuses the fin's regions, with advice that an artist can follow: Blender's Non
+    # Manifold selection with its defaults would take the sphere's new open edges too.
+    with pytest.raises(RuntimeError):  # the operator's error report
+        bpy.ops.lanteri.update()
+    error = obj.lanteri.error
+    assert "1 non-manifold edge" in error and "Multiple Faces and Vertices" in error, error
+    assert "-1" not in error, error
 
 
 # ---------------------------------------------------------------------------------------------

@@ -278,6 +278,23 @@ def test_labels_beyond_the_region_limit():
         lanteri.abstract(V, F, labels)
 
 
+def test_bowtie_vertex_in_a_scan():
+    """An open grid (a scan's cut edge all round) with a second patch hung from one of its inner
+    vertices: one vertex where faces meet at a single point, inside the region to stylize."""
+    V, F = grid(12)
+    W, G = grid(4)
+    centre = 5 * 12 + 5  # an inner vertex of the first grid
+    W = W * 0.2 + V[centre] + [0.2, 0.2, 0.1]  # the second patch's corner 0 goes to `centre`
+    G = np.where(G == 0, centre - len(V), G) + len(V)
+    V, F = np.r_[V, W], np.r_[F, G].astype(np.int32)
+    assert lanteri.check_mesh(V, F)["nonmanifold_vertices"] == 1
+    with pytest.raises(lanteri.InputError) as refusal:
+        lanteri.Stylizer(V, F, np.zeros(len(F), np.int32))
+    message = str(refusal.value)
+    assert "not manifold (1 non-manifold vertex)" in message, message
+    assert "with only Multiple Faces and Vertices ticked" in message, message
+
+
 # ---------------------------------------------------------------------------------------------
 # Lost files
 
