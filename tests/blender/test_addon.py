@@ -539,6 +539,7 @@ def test_non_manifold_mesh_is_reported_not_crashed():
     bm.from_mesh(mesh)
     bm.edges.ensure_lookup_table()
     edge = bm.edges[0]
+    shared = {edge.verts[0].index, edge.verts[1].index}
     fin = bm.verts.new((2.0, 2.0, 2.0))
     bm.faces.new((edge.verts[0], edge.verts[1], fin))  # a third face on one edge
     bm.to_mesh(mesh)
@@ -560,6 +561,11 @@ def test_non_manifold_mesh_is_reported_not_crashed():
     error = obj.lanteri.error
     assert "1 non-manifold edge" in error and "Multiple Faces and Vertices" in error, error
     assert "-1" not in error, error
+    # The panel's button selects exactly the fin's edge, not the fin's open edges too.
+    assert bpy.ops.lanteri.select_non_manifold() == {"FINISHED"}
+    assert obj.mode == "EDIT"
+    bpy.ops.object.mode_set(mode="OBJECT")
+    assert {v.index for v in mesh.vertices if v.select} == shared
 
 
 # ---------------------------------------------------------------------------------------------

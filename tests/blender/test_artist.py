@@ -522,7 +522,8 @@ def test_every_operator_is_in_a_menu():
     menus.LANTERI_MT_object.draw(types.SimpleNamespace(layout=layout), bpy.context)
     menus._add_menu(types.SimpleNamespace(layout=layout), bpy.context)
     in_menus = set(layout.operators)
-    hidden = {"lanteri.live_end", "lanteri.select_border", "lanteri.apply_preset"}  # panel-only
+    hidden = {"lanteri.live_end", "lanteri.select_border", "lanteri.apply_preset",
+              "lanteri.select_non_manifold"}  # panel-only
     from lanteri import blender
 
     for cls in blender.CLASSES:

@@ -553,6 +553,37 @@ class LANTERI_OT_select_border(bpy.types.Operator):
             f"Planes {self.region} and {self.other} do not share a border."))
 
 
+class LANTERI_OT_select_non_manifold(bpy.types.Operator):
+    """Select in Edit Mode the vertices where faces meet at a single point and the edges of three
+    or more faces, which the stylized planes must not touch (not the scan's open edges): delete
+    or split them, then segment again"""
+
+    bl_idname = "lanteri.select_non_manifold"
+    bl_label = "Select Non-Manifold Parts"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return _active_mesh(context) is not None
+
+    def execute(self, context):
+        obj = context.active_object
+        try:
+            if obj.mode != "EDIT":
+                bpy.ops.object.mode_set(mode="EDIT")
+            bpy.ops.mesh.select_mode(type="VERT")
+            bpy.ops.mesh.select_all(action="DESELECT")
+            # Blender's defaults take the open boundary too: every edge of a scan's cut.
+            bpy.ops.mesh.select_non_manifold(extend=False, use_wire=False, use_boundary=False,
+                                             use_multi_face=True, use_non_contiguous=False,
+                                             use_verts=True)
+        except RuntimeError as error:
+            return _fail(self, obj, LanteriError(f"Could not select them: {error}"))
+        self.report({"INFO"}, "Selected the non-manifold parts: delete or split them "
+                    "(Mesh > Split), then segment again.")
+        return {"FINISHED"}
+
+
 class LANTERI_OT_pick(bpy.types.Operator):
     """Click a plane or a border in the viewport to select it and show its settings; Esc or
     right-click ends picking"""
@@ -713,6 +744,7 @@ CLASSES = (
     LANTERI_OT_live_end,
     LANTERI_OT_before_after,
     LANTERI_OT_select_border,
+    LANTERI_OT_select_non_manifold,
     LANTERI_OT_pick,
     LANTERI_OT_save_look,
     LANTERI_OT_apply_look,

@@ -80,6 +80,8 @@ class LANTERI_PT_main(bpy.types.Panel):
             _wrapped(layout, settings.error, icon="CANCEL", alert=True)
         if settings.warning:
             _wrapped(layout, settings.warning, icon="ERROR")
+        if "non-manifold" in settings.error + settings.warning:
+            layout.operator("lanteri.select_non_manifold", icon="RESTRICT_SELECT_OFF")
         if settings.status and session is None:
             _wrapped(layout, settings.status, icon="INFO")
         if obj.mode != "OBJECT":
