@@ -51,7 +51,7 @@ void bind_stylizer(py::module_& m) {
                        const std::vector<std::string>& label_names) {
              AbstractionOptions a;
              a.chord_tolerance = chord_tolerance;
-             a.label_names = label_names;  // the warnings name the template's planes
+             a.label_names = label_names;  // no region-count advice for the template's planes
              PyramidOptions p;
              p.default_width = default_width;
              p.levels = levels;

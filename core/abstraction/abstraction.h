@@ -17,8 +17,8 @@ struct AbstractionOptions {
   // sqrt(area) of the smaller region beside it.
   double chord_tolerance = 0.2;
   // Names of the labels (the face template's planes, names[l] for label l), or empty: labels
-  // chosen by geometry (VSA) or by hand. Only the warnings read them: a fold in a named plane is
-  // told by the plane's name, and not met with advice to ask for more regions.
+  // chosen by geometry (VSA) or by hand. Only the reports read them: fold_warning names a folded
+  // plane, and neither it nor the warnings then advise more or fewer regions.
   std::vector<std::string> label_names;
 };
 
