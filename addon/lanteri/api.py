@@ -150,6 +150,13 @@ def face_template():
     return _core.face_template()
 
 
+def _region_names(names) -> list:
+    names = list(names)
+    if not all(isinstance(n, str) for n in names):
+        raise TypeError("region names must be strings")
+    return names
+
+
 def abstract(V, F, labels, chord_tolerance: float = 0.2, names=()) -> Abstraction:
     """Builds the abstracted mesh: anchors on region borders, region planes, coarse triangles.
 
@@ -230,9 +237,7 @@ class Stylizer:
         V = _vertices(V)
         F = _faces(F)
         labels = _labels(labels, F)
-        names = [] if region_names is None else list(region_names)
-        if not all(isinstance(n, str) for n in names):
-            raise TypeError("region names must be strings")
+        names = _region_names(region_names or [])
         self._impl = _core.Stylizer(V, F, labels, _landmarks(V, F, landmarks),
                                     float(chord_tolerance), float(default_width), int(levels),
                                     _progress(progress), names)
@@ -243,10 +248,7 @@ class Stylizer:
         """The plane name of each input label (names[l] for label l; "" unnamed): looks may then
         name borders and regions by plane ("regions": ["brow_l", "upper_eye_socket_l"]). Each
         region takes the name of the label it came from (``region_names``)."""
-        names = list(names)
-        if not all(isinstance(n, str) for n in names):
-            raise TypeError("region names must be strings")
-        self._impl.set_region_names(names)
+        self._impl.set_region_names(_region_names(names))
 
     def set_params(self, **params) -> None:
         """Global controls by name (``lanteri.CONTROLS``: exaggeration, planarity, area, edge,

@@ -24,18 +24,10 @@ LIVE_HINT = ("Lanteri Live:  Enter / Left-click keep  ·  Esc / Right-click / Ct
              "  ·  move the sliders in the sidebar")
 
 
-# The core's advice for the command line and Python, which an artist in Blender cannot follow:
-# their labels are the planes the add-on stores.
-_NOT_IN_BLENDER = (", or label them -1",)
-
-
 def _fail(operator, obj, error):
     """Reports ``error`` without a traceback; returns the operator's CANCELLED result."""
     if isinstance(error, (LanteriError, ValueError)):  # InputError is a ValueError
-        message = str(error)
-        for advice in _NOT_IN_BLENDER:
-            message = message.replace(advice, "")
-        message = sentence(message)
+        message = sentence(regions.in_blender_words(str(error)))
     else:
         traceback.print_exc()
         message = f"Internal error ({type(error).__name__}: {error}); see the system console."

@@ -72,17 +72,29 @@ def _found_landmarks(found):
             yield str(name), int(vertex)
 
 
-# The core's advice names the command line's flags; in Blender the axes are the view's.
-_AXES_ADVICE = ("(check --up/--forward, or give three landmarks)",
-                "(turn the object so that the face looks at you in Front view, Numpad 1, with the "
-                "top of the head up; or mark three landmarks as vertex groups named "
-                "\"Lanteri: nose_tip\", \"Lanteri: chin_tip\"...)")
+# The core's advice for the command line and Python, in Blender's words: the axes are the
+# view's, and an artist's labels are the planes the add-on stores.
+_BLENDER_ADVICE = (
+    ("(check --up/--forward, or give three landmarks)",
+     "(turn the object so that the face looks at you in Front view, Numpad 1, with the top of the "
+     "head up; or mark three landmarks as vertex groups named \"Lanteri: nose_tip\", "
+     "\"Lanteri: chin_tip\"...)"),
+    (", or label them -1", ""),
+)
+
+
+def in_blender_words(text):
+    """A core warning or error with its command-line advice put as an artist in Blender can
+    follow it."""
+    for cli, blender in _BLENDER_ADVICE:
+        text = text.replace(cli, blender)
+    return text
 
 
 def _fit_warnings(quality):
     warnings = _field(quality, "warnings") or []
     single = _field(quality, "warning")
-    return [str(w).replace(*_AXES_ADVICE) for w in ([single] if single else []) + list(warnings)]
+    return [in_blender_words(str(w)) for w in ([single] if single else []) + list(warnings)]
 
 
 def prepare(obj):
