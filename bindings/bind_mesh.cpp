@@ -46,6 +46,7 @@ void bind_mesh(py::module_& m) {
         d["boundary_edges"] = r.boundary_edges;
         d["manifold"] = r.manifold();
         d["warnings"] = r.warnings();
+        d["notes"] = r.notes();
         return d;
       },
       py::arg("V"), py::arg("F"));

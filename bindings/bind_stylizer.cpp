@@ -149,6 +149,7 @@ void bind_stylizer(py::module_& m) {
       .def_property_readonly("setup_seconds", [](py::handle s) { return checked(s).setup_seconds; })
       .def_property_readonly("memory_bytes", [](py::handle s) { return checked(s).bytes(); })
       .def_property_readonly("warnings", [](py::handle s) { return checked(s).warnings(); })
+      .def_property_readonly("notes", [](py::handle s) { return checked(s).notes(); })
       .def_property_readonly(
           "abstraction", [](py::handle s) { return &checked(s).abstraction(); },
           // A view into the Stylizer (kept alive by it), not a copy: overlays read it every draw.

@@ -383,9 +383,11 @@ int run_segment(const Args& a) {
     }
     j["seconds"] = seconds;
     j["warnings"] = warnings;
+    j["notes"] = report.notes();
     std::cout << j.dump() << '\n';
   } else {
     for (const auto& w : warnings) std::cerr << "warning: " << w << '\n';
+    for (const auto& n : report.notes()) std::cerr << "note: " << n << '\n';
     std::printf("%lld vertices, %lld faces -> %d regions, %zu anchors in %.3f s; wrote %s\n",
                 (long long)m.V.rows(), (long long)m.F.rows(), abs.graph.region_count,
                 abs.anchor_vertex.size(), seconds["total"].get<double>(), a.output.c_str());
@@ -536,11 +538,13 @@ int run_stylize(const Args& a) {
     std::vector<std::string> warnings = fit_warnings;
     for (const auto& w : stylizer.warnings()) warnings.push_back(w);
     j["warnings"] = warnings;
+    j["notes"] = stylizer.notes();
     if (!found.empty()) j["landmarks"] = landmarks_json(found);
     std::cout << j.dump() << '\n';
   } else {
     for (const auto& w : fit_warnings) std::cerr << "warning: " << w << '\n';
     for (const auto& w : stylizer.warnings()) std::cerr << "warning: " << w << '\n';
+    for (const auto& n : stylizer.notes()) std::cerr << "note: " << n << '\n';
     std::printf("%lld vertices, %d regions, %zu anchors\n", (long long)m.V.rows(),
                 stylizer.abstraction().graph.region_count,
                 stylizer.abstraction().anchor_vertex.size());

@@ -172,6 +172,7 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
                      "ticked), or label them -1");
   }
   warnings_ = report.warnings();
+  notes_ = report.notes();
   setup_seconds["topology"] = since(t0);
 
   anchoring.report(0);

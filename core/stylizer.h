@@ -89,6 +89,7 @@ class Stylizer {
   const std::vector<Affine>& transforms() const { return transforms_; }  // K + 1 (outside last)
   size_t bytes() const;                                                  // memory held for updates
   const std::vector<std::string>& warnings() const { return warnings_; }
+  const std::vector<std::string>& notes() const { return notes_; }  // the mesh report's
   std::map<std::string, double> setup_seconds;
 
  private:
@@ -192,7 +193,7 @@ class Stylizer {
   std::map<std::string, Landmark> measure_landmarks_;  // faces renumbered into F_
   std::map<std::string, Vec3> landmark_rest_;          // landmark positions on the input
   std::vector<LanteriMeasure> measures_;
-  std::vector<std::string> warnings_;
+  std::vector<std::string> warnings_, notes_;
 
   StyleParams params_;
   std::vector<double> border_smoothing_;   // per smoothing border, NaN = global

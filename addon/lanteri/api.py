@@ -71,7 +71,8 @@ def save_mesh(path: str, V, F, regions=None) -> None:
 
 def check_mesh(V, F) -> dict:
     """Counts what is wrong with a mesh (degenerate faces, non-manifold edges and vertices, parts,
-    loose vertices, flipped orientation); raises InputError for what cannot be used at all."""
+    loose vertices, flipped orientation): its "warnings" say what to act on, its "notes" what needs
+    no action. Raises InputError for what cannot be used at all."""
     return _core.check_mesh(_vertices(V), _faces(F))
 
 

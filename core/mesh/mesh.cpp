@@ -356,9 +356,19 @@ std::vector<std::string> MeshReport::warnings() const {
       "non-manifold vertices (faces meeting at a single point); stylized regions must not touch "
       "them");
   add(inconsistent_edges, "edges where face orientation flips; recalculate normals outside first");
-  if (components > 1) w.push_back(std::to_string(components) + " separate parts (loose pieces)");
-  add(loose_vertices, "loose vertices used by no face; they are left where they are");
   return w;
+}
+
+std::vector<std::string> MeshReport::notes() const {
+  // A scan's stray fragments (a loose piece of hair, an eyelash) are no problem: regions are
+  // connected patches, so each part gets planes of its own or stays outside.
+  std::vector<std::string> n;
+  if (components > 1)
+    n.push_back(std::to_string(components) +
+                " separate parts (loose pieces): no plane spans two of them");
+  if (loose_vertices > 0)
+    n.push_back(std::to_string(loose_vertices) + " loose vertices used by no face (not moved)");
+  return n;
 }
 
 }  // namespace lanteri

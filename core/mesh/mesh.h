@@ -82,7 +82,10 @@ struct MeshReport {
   std::vector<int> nonmanifold_vertex_ids;
   std::vector<int> degenerate_face_ids;
 
+  // What the artist should act on (or know will be left out of the stylization).
   std::vector<std::string> warnings() const;
+  // Facts about the mesh that need no action: separate parts, loose vertices.
+  std::vector<std::string> notes() const;
   bool manifold() const { return nonmanifold_edges == 0 && nonmanifold_vertices == 0; }
 };
 

@@ -66,6 +66,10 @@ def test_report_counts_defects():
     assert r["nonmanifold_vertices"] >= 1
     assert not r["manifold"]
     assert any("non-manifold" in w for w in r["warnings"])
+    # Separate parts and loose vertices need no action: notes, not warnings.
+    assert not any("separate parts" in w or "loose vertices" in w for w in r["warnings"])
+    assert r["notes"] == ["3 separate parts (loose pieces): no plane spans two of them",
+                          "2 loose vertices used by no face (not moved)"]
 
 
 def test_two_parts_need_two_regions():

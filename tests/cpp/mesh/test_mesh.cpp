@@ -289,6 +289,12 @@ TEST(AnalyzeMesh, CountsComponentsAndLooseVertices) {
   EXPECT_EQ(r.loose_vertices, 2);
   EXPECT_EQ(r.boundary_edges, 6);
   EXPECT_EQ(r.nonmanifold_vertices, 0);
+  // Loose parts and vertices need no action: they are notes, not warnings.
+  EXPECT_TRUE(r.warnings().empty()) << r.warnings().front();
+  const std::vector<std::string> notes = r.notes();
+  ASSERT_EQ(notes.size(), 2u);
+  EXPECT_NE(notes[0].find("2 separate parts"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find("2 loose vertices"), std::string::npos) << notes[1];
 }
 
 TEST(AnalyzeMesh, CountsInconsistentOrientation) {
