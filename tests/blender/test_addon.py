@@ -568,6 +568,39 @@ def test_non_manifold_mesh_is_reported_not_crashed():
     assert {v.index for v in mesh.vertices if v.select} == shared
 
 
+def test_loose_pieces_are_told_not_warned():
+    """A scan's stray fragments need no action: the panel tells them with its status, without
+    the warning icon, and Stylize works on each part and leaves the loose vertex where it is."""
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=3, location=(0, 0, 0))
+    obj = bpy.context.active_object
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=3, radius=0.5, location=(3, 0, 0))
+    fragment = bpy.context.active_object
+    fragment.select_set(True)
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.join()
+    bm = bmesh.new()
+    bm.from_mesh(obj.data)
+    bm.verts.new((0.0, 0.0, 5.0))  # used by no face
+    bm.to_mesh(obj.data)
+    bm.free()
+    loose = len(obj.data.vertices) - 1
+    obj.lanteri.method = "VSA"
+    obj.lanteri.region_count = 12
+    assert bpy.ops.lanteri.segment() == {"FINISHED"}, obj.lanteri.error
+    assert obj.lanteri.warning == "", obj.lanteri.warning
+    status = obj.lanteri.status
+    assert "2 separate parts (loose pieces): no plane spans two of them." in status, status
+    assert "1 loose vertex used by no face" in status, status
+    obj.lanteri.exaggeration = 2.0
+    assert bpy.ops.lanteri.update() == {"FINISHED"}, obj.lanteri.error
+    assert obj.lanteri.warning == "", obj.lanteri.warning
+    rest = coords(obj.data).reshape(-1, 3)
+    styled = key_coords(obj, "Lanteri").reshape(-1, 3)
+    assert np.array_equal(styled[loose], rest[loose])
+    assert np.abs(styled - rest).max() > 1e-3  # the parts were stylized
+
+
 # ---------------------------------------------------------------------------------------------
 # Persistence and looks
 

@@ -158,7 +158,9 @@ def _segment_summary(result, seconds):
     regions_word = "plane" if result["regions"] == 1 else "planes"
     borders_word = "border" if result["borders"] == 1 else "borders"
     status = (f"{result['regions']} {regions_word}, {result['borders']} {borders_word} "
-              f"({seconds:.1f} s)")
+              f"({seconds:.1f} s).")
+    # Facts that need no action (a scan's loose fragments) go with the status, not the warning.
+    status = " ".join([status] + [readable(n) for n in result.get("notes", [])])
     warning = " ".join(readable(w) for w in result["warnings"])
     return status, warning
 

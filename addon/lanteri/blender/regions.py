@@ -187,7 +187,8 @@ def store(obj, request, result):
     live.forget(obj.name)
     live.remember_overlay(obj, data, abstraction)
     return {"regions": abstraction.region_count, "borders": len(settings.borders),
-            "warnings": result["warnings"], "report": result["report"]}
+            "warnings": result["warnings"], "notes": list(result["report"].get("notes", [])),
+            "report": result["report"]}
 
 
 def segment(obj):
