@@ -787,8 +787,6 @@ def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_p
 
     if not regions.template_available():
         pytest.skip("this build has no lanteri.fit_template")
-    for group in list(head.vertex_groups):
-        head.vertex_groups.remove(group)
     head.lanteri.method = "TEMPLATE"
     assert bpy.ops.lanteri.segment() == {"FINISHED"}, head.lanteri.error
     settings = head.lanteri
