@@ -157,11 +157,10 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
         break;
       }
   if (bad_edges || bad_vertices) {
-    auto count = [](int n, const char* one, const char* many) {
-      return n ? std::to_string(n) + " non-manifold " + (n == 1 ? one : many) : std::string();
-    };
-    const std::string edges = count(bad_edges, "edge", "edges");
-    const std::string vertices = count(bad_vertices, "vertex", "vertices");
+    const std::string edges =
+        bad_edges ? counted(bad_edges, "non-manifold edge", "non-manifold edges") : "";
+    const std::string vertices =
+        bad_vertices ? counted(bad_vertices, "non-manifold vertex", "non-manifold vertices") : "";
     // Blender's Non Manifold selection takes the open boundary too by default: every edge of a
     // scan's cut and eye openings, 863 vertices of a 100k scan whose one bowtie vertex it finds
     // with Multiple Faces and Vertices alone.

@@ -344,18 +344,23 @@ MeshReport analyze_mesh(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTop
   return r;
 }
 
+std::string counted(int n, const std::string& one, const std::string& many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
 std::vector<std::string> MeshReport::warnings() const {
   std::vector<std::string> w;
-  auto add = [&](int n, const std::string& what) {
-    if (n > 0) w.push_back(std::to_string(n) + " " + what);
+  auto add = [&](int n, const std::string& one, const std::string& many, const std::string& what) {
+    if (n > 0) w.push_back(counted(n, one, many) + what);
   };
-  add(degenerate_faces, "degenerate faces (zero area); they get no normal and no weight");
-  add(nonmanifold_edges,
-      "non-manifold edges (three or more faces); stylized regions must not touch them");
-  add(nonmanifold_vertices,
-      "non-manifold vertices (faces meeting at a single point); stylized regions must not touch "
-      "them");
-  add(inconsistent_edges, "edges where face orientation flips; recalculate normals outside first");
+  add(degenerate_faces, "degenerate face", "degenerate faces",
+      " (zero area); they get no normal and no weight");
+  add(nonmanifold_edges, "non-manifold edge", "non-manifold edges",
+      " (three or more faces); stylized regions must not touch them");
+  add(nonmanifold_vertices, "non-manifold vertex", "non-manifold vertices",
+      " (faces meeting at a single point); stylized regions must not touch them");
+  add(inconsistent_edges, "edge where face orientation flips", "edges where face orientation flips",
+      "; recalculate normals outside first");
   return w;
 }
 
@@ -367,7 +372,8 @@ std::vector<std::string> MeshReport::notes() const {
     n.push_back(std::to_string(components) +
                 " separate parts (loose pieces): no plane spans two of them");
   if (loose_vertices > 0)
-    n.push_back(std::to_string(loose_vertices) + " loose vertices used by no face (not moved)");
+    n.push_back(counted(loose_vertices, "loose vertex", "loose vertices") +
+                " used by no face (not moved)");
   return n;
 }
 

@@ -89,6 +89,9 @@ struct MeshReport {
   bool manifold() const { return nonmanifold_edges == 0 && nonmanifold_vertices == 0; }
 };
 
+// "1 loose vertex", "2 loose vertices": a count with the noun it takes, for reports.
+std::string counted(int n, const std::string& one, const std::string& many);
+
 MeshReport analyze_mesh(const MatrixX3d& V, const MatrixX3i& F, const SurfaceTopology& topo);
 
 // Per-face geometry, degenerate faces get a zero normal and zero area (never NaN).

@@ -278,6 +278,10 @@ TEST(AnalyzeMesh, CountsBowtieVertex) {
   EXPECT_EQ(r.components, 2) << "faces that share only a vertex are separate parts";
   EXPECT_EQ(r.boundary_edges, 6);
   EXPECT_FALSE(r.manifold());
+  // One of a kind is told in the singular (the CLI prints these as they are).
+  ASSERT_EQ(r.warnings().size(), 1u);
+  EXPECT_EQ(r.warnings()[0].rfind("1 non-manifold vertex (faces meeting at a single point)", 0), 0u)
+      << r.warnings()[0];
 }
 
 TEST(AnalyzeMesh, CountsComponentsAndLooseVertices) {
@@ -295,6 +299,8 @@ TEST(AnalyzeMesh, CountsComponentsAndLooseVertices) {
   ASSERT_EQ(notes.size(), 2u);
   EXPECT_NE(notes[0].find("2 separate parts"), std::string::npos) << notes[0];
   EXPECT_NE(notes[1].find("2 loose vertices"), std::string::npos) << notes[1];
+  m.V.conservativeResize(m.V.rows() - 1, 3);
+  EXPECT_EQ(analyze(m).notes()[1], "1 loose vertex used by no face (not moved)");
 }
 
 TEST(AnalyzeMesh, CountsInconsistentOrientation) {
