@@ -54,6 +54,23 @@ def face_scan(seed, n_vertices=30000, unit="cm", tilt=15.0, cut=False, noise_mm=
     return np.ascontiguousarray(V * UNITS[unit]), np.ascontiguousarray(F, np.int32), landmarks
 
 
+# ICT's midline from Multi-PIE's point 8 (vertex 966, the bottom of the jaw line) up to the
+# mentolabial sulcus (vertex 10), one vertex a few mm apart, the same in every identity.
+CHIN_PROFILE = (962, 963, 964, 968, 8, 7)
+
+
+def pogonion(seed, identity_scale=1.0, expressions=None, cut=False):
+    """The pogonion of face_scan(seed, ...)'s identity, the most projecting point of the chin
+    (Lanteri's chin point): the vertex of CHIN_PROFILE furthest forward in the model's frame, as
+    its index in the scan. Multi-PIE has no such point; the template's chin_tip is its point 8."""
+    V, F, _ = meshgen.ict_head(seed, identity_scale, expressions)
+    v = CHIN_PROFILE[int(np.argmax(V[list(CHIN_PROFILE), 2]))]  # ICT's face looks along +Z
+    if cut:
+        _, _, old_to_new = meshgen.cut_back(V, F, axis=2)
+        v = int(old_to_new[v])
+    return v
+
+
 def landmark_errors_mm(result, V, landmarks, unit):
     """Distance of each found landmark with exact ground truth to it, in mm."""
     found = {l.name: np.asarray(l.position) for l in result.landmarks}
