@@ -160,7 +160,7 @@ def _segment_summary(result, seconds):
     status = (f"{result['regions']} {regions_word}, {result['borders']} {borders_word} "
               f"({seconds:.1f} s).")
     # Facts that need no action (a scan's loose fragments) go with the status, not the warning.
-    status = " ".join([status] + [readable(n) for n in result.get("notes", [])])
+    status = " ".join([status] + [readable(n) for n in result["notes"]])
     warning = " ".join(readable(w) for w in result["warnings"])
     return status, warning
 

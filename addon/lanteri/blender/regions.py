@@ -137,7 +137,7 @@ def compute(request, job=None):
     if fit_warning:
         warnings.append(fit_warning)
     return {"labels": labels, "abstraction": abstraction, "warnings": warnings,
-            "landmarks": landmarks, "report": report,
+            "notes": list(report["notes"]), "landmarks": landmarks, "report": report,
             "planes": _region_planes(abstraction, labels[data.tri_polygon], label_names)}
 
 
@@ -187,8 +187,7 @@ def store(obj, request, result):
     live.forget(obj.name)
     live.remember_overlay(obj, data, abstraction)
     return {"regions": abstraction.region_count, "borders": len(settings.borders),
-            "warnings": result["warnings"], "notes": list(result["report"].get("notes", [])),
-            "report": result["report"]}
+            "warnings": result["warnings"], "notes": result["notes"], "report": result["report"]}
 
 
 def segment(obj):
