@@ -6,8 +6,8 @@
 
 Scans (tests/python/face_scans.py): random ICT identities, every third with a light expression,
 re-triangulated, 0.3 mm of normal noise, tilted by up to 15 degrees, in mm, cm or m, every other
-without the back of the head. Errors are in mm on heads about 23 cm tall. The chin_tip found is
-also measured against each identity's pogonion (face_scans.pogonion), which Multi-PIE lacks.
+without the back of the head. Errors are in mm on heads about 23 cm tall; the chin_tip's ground
+truth is each sample's pogonion (meshgen.pogonion), which Multi-PIE lacks.
 Times are wall-clock and process CPU (the machine may be shared: CPU is the steadier figure),
 medians of 3 runs.
 """
@@ -48,7 +48,6 @@ def scan(i: int, n_vertices: int):
 
 def landmark_figures(count: int, n_vertices: int) -> None:
     per = {name: [] for name in face_scans.EXACT}
-    to_pogonion, pogonion_to_8 = [], []
     print(f"landmark error, mm ({count} scans of {n_vertices} vertices)")
     for i in range(count):
         V, F, lm, unit = scan(i, n_vertices)
@@ -57,24 +56,14 @@ def landmark_figures(count: int, n_vertices: int) -> None:
         for name, e in errors.items():
             per[name].append(e)
         e = list(errors.values())
-        # How far the chin_tip found (the template's: Multi-PIE's point 8) is from the pogonion.
-        mm = 10 / face_scans.UNITS[unit]
-        pog = V[face_scans.pogonion(100 + i, expressions=expression(i), cut=i % 2 == 1)]
-        chin = next(np.asarray(l.position) for l in r.landmarks if l.name == "chin_tip")
-        to_pogonion.append(float(np.linalg.norm(chin - pog)) * mm)
-        pogonion_to_8.append(float(np.linalg.norm(V[lm["chin_tip"]] - pog)) * mm)
         print(f"  scan {i}: {unit:2s} {'cut' if i % 2 else 'whole'}  mean {np.mean(e):.2f}  "
               f"max {max(e):.2f}  fit rms {100 * r.fit.rms_relative:.2f}% p95 "
-              f"{100 * r.fit.p95_relative:.2f}% of head height  warnings {len(r.fit.warnings)}  "
-              f"chin_tip to the pogonion {to_pogonion[-1]:.1f}")
+              f"{100 * r.fit.p95_relative:.2f}% of head height  warnings {len(r.fit.warnings)}")
     print(f"  {'landmark':20s} {'mean':>6s} {'max':>6s}")
     for name, e in per.items():
         print(f"  {name:20s} {np.mean(e):6.2f} {max(e):6.2f}")
     everything = [x for e in per.values() for x in e]
     print(f"  {'all':20s} {np.mean(everything):6.2f} {max(everything):6.2f}")
-    print(f"  the pogonion (face_scans.pogonion) is {np.mean(pogonion_to_8):.1f} mm from "
-          f"Multi-PIE's point 8 on average, and the chin_tip found {np.mean(to_pogonion):.1f} mm "
-          f"(max {max(to_pogonion):.1f}) from it")
 
 
 def speed_figures(sizes, runs: int) -> None:

@@ -94,6 +94,19 @@ def _figure_directions():
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
+def pogonion(V, L):
+    """The most projecting point of the chin (Lanteri's chin point, the pogonion): going up the
+    midline from the jaw line, the last point before the profile recedes into the mentolabial
+    sulcus. V in the Blender frame, L its 68 Multi-PIE points; Multi-PIE has no pogonion (its
+    point 8 is the bottom of the jaw line, under the chin)."""
+    mid = np.abs(V[:, 0]) < 1e-3
+    mid &= (V[:, 2] > L[8][2]) & (V[:, 2] < L[57][2]) & (V[:, 1] < L[8][1])
+    profile = np.flatnonzero(mid)[np.argsort(V[mid][:, 2])]  # upward from the jaw line
+    forward = -V[profile, 1]
+    recedes = np.flatnonzero(forward[1:] < forward[:-1])
+    return V[profile[recedes[0] if len(recedes) else -1]]
+
+
 def measure(ict_dir):
     V, F = _load_obj(os.path.join(ict_dir, "neutral_head.obj"))
     with open(os.path.join(ict_dir, "model.json")) as f:
@@ -106,6 +119,7 @@ def measure(ict_dir):
         "about": "caliper figures of the reference head, cm, Blender frame (x left, -y front, z up)",
         "centre": CENTRE.round(3).tolist(),
         "landmarks68": V[model["multi_pie_68"]].round(3).tolist(),
+        "pogonion": pogonion(V, V[model["multi_pie_68"]]).round(3).tolist(),
         "radii": [[*d.round(4).tolist(), round(float(r), 3)] for d, r in zip(dirs[keep], radii[keep])],
     }
     os.makedirs(DATA, exist_ok=True)
@@ -164,8 +178,9 @@ def radial_function(dirs, radii):
     return evaluate
 
 
-def landmark_points(L):
-    """The 15 named landmarks from the 68 Multi-PIE points (see tests for the same mapping)."""
+def landmark_points(L, pogonion):
+    """The 15 named landmarks from the 68 Multi-PIE points and the pogonion (see tests for the same
+    mapping)."""
     return {
         "inner_eye_corner_l": L[42], "inner_eye_corner_r": L[39],
         "outer_eye_corner_l": L[45], "outer_eye_corner_r": L[36],
@@ -173,7 +188,7 @@ def landmark_points(L):
         "nose_bridge": L[27], "nose_tip": L[30],
         "nose_wing_l": L[35], "nose_wing_r": L[31],
         "mouth_corner_l": L[54], "mouth_corner_r": L[48],
-        "chin_tip": L[8],
+        "chin_tip": pogonion,
         # The ear base: just behind the top of the jaw line, at the tragus.
         "ear_base_l": L[16] + np.array([0.6, 1.6, -1.4]),
         "ear_base_r": L[0] + np.array([-0.6, 1.6, -1.4]),
@@ -304,6 +319,11 @@ def closest_on_mesh(X, T, p):
     return best[1], best[2]
 
 
+def on_mesh(X, T, p):
+    f, bc = closest_on_mesh(X, T, p)
+    return bc @ X[T[f]]
+
+
 def make(subdivisions=5):
     with open(FIGURES) as f:
         fig = json.load(f)
@@ -336,7 +356,7 @@ def make(subdivisions=5):
     labels = label_faces(X, T, seeds, face_mask(X, L, D))
     near_planes, near_distances = vertex_plane_distances(X, seeds)
     landmarks = {}
-    for name, p in landmark_points(L).items():
+    for name, p in landmark_points(L, np.array(fig["pogonion"])).items():
         if name.startswith("ear_base"):  # on the surface, wherever the radial function put it
             u = (p - centre) / np.linalg.norm(p - centre)
             p = centre + u * radius(u[None])[0]
@@ -355,6 +375,8 @@ def make(subdivisions=5):
         "vertex_plane_distances": near_distances.round(2).tolist(),
         "vertex_face_margin": face_margin(X, L, D).round(2).tolist(),
         "landmarks": landmarks,
+        # Chin (the jaw line's lowest point, Multi-PIE's 8) to crown: the fit's length scale.
+        "head_height": round(float(X[:, 2].max() - on_mesh(X, T, L[8])[2]), 4),
     }
     with open(TEMPLATE, "w") as f:
         json.dump(out, f, separators=(",", ":"))

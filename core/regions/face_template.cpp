@@ -43,8 +43,7 @@ FaceTemplate parse_face_template() {
     const auto it = std::find(t.planes.begin(), t.planes.end(), other);
     t.twin[p] = it == t.planes.end() ? int(p) : int(it - t.planes.begin());
   }
-  const double chin = landmark_position(t.V, t.F, t.landmarks.at("chin_tip")).z();
-  t.head_height = t.V.col(2).maxCoeff() - chin;
+  t.head_height = j.at("head_height").get<double>();
   return t;
 }
 

@@ -19,7 +19,7 @@ struct FaceTemplate {
   std::vector<int> labels;          // #F plane per face, -1 = outside (scalp, ears, neck)
   std::vector<std::string> planes;  // #32 plane names
   std::map<std::string, Landmark> landmarks;  // the 15 named landmarks (face + barycentric)
-  double head_height = 0.0;                   // chin tip to the crown, cm
+  double head_height = 0.0;                   // jaw line's lowest point to crown, cm
   // The labels as fields over the vertices, which a point inside a triangle interpolates: per
   // vertex its kNearPlanes nearest midline or left planes (by the distance to their seeds on the
   // left half, |x|) and those distances, and how far it lies inside the face's outline (cm,

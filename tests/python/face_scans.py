@@ -8,9 +8,10 @@ indices (unless the back is cut), so the ground truth is exact.
 Landmark ground truth, from model.json's multi_pie_68 (see meshgen.LANDMARKS): inner eye corners
 39 (right) / 42 (left), outer eye corners 36 / 45, brow middles 19 / 24, nose bridge 27 (the top
 of the nose line), nose tip 30, nose wings 31 / 35 (the outer nostril points, at the alar base),
-mouth corners 48 / 54, chin tip 8 (the bottom of the jaw line). Multi-PIE has no ear base (0 and
-16 are the top of the jaw line, in front of the ear), so ear_base_l/_r have no exact ground truth
-and are left out of the errors.
+mouth corners 48 / 54. The chin tip is the pogonion, which Multi-PIE lacks (its point 8 is the
+bottom of the jaw line, under the chin): the most forward vertex of the sample's chin profile
+(meshgen.pogonion). Multi-PIE has no ear base either (0 and 16 are the top of the jaw line, in
+front of the ear), so ear_base_l/_r have no exact ground truth and are left out of the errors.
 """
 
 from __future__ import annotations
@@ -52,23 +53,6 @@ def face_scan(seed, n_vertices=30000, unit="cm", tilt=15.0, cut=False, noise_mm=
     V = V @ (_tilt(rng, tilt) @ ICT_TO_BLENDER).T
     V = V + vertex_normals(V, F) * rng.normal(scale=noise_mm / 10, size=(len(V), 1))
     return np.ascontiguousarray(V * UNITS[unit]), np.ascontiguousarray(F, np.int32), landmarks
-
-
-# ICT's midline from Multi-PIE's point 8 (vertex 966, the bottom of the jaw line) up to the
-# mentolabial sulcus (vertex 10), one vertex a few mm apart, the same in every identity.
-CHIN_PROFILE = (962, 963, 964, 968, 8, 7)
-
-
-def pogonion(seed, identity_scale=1.0, expressions=None, cut=False):
-    """The pogonion of face_scan(seed, ...)'s identity, the most projecting point of the chin
-    (Lanteri's chin point): the vertex of CHIN_PROFILE furthest forward in the model's frame, as
-    its index in the scan. Multi-PIE has no such point; the template's chin_tip is its point 8."""
-    V, F, _ = meshgen.ict_head(seed, identity_scale, expressions)
-    v = CHIN_PROFILE[int(np.argmax(V[list(CHIN_PROFILE), 2]))]  # ICT's face looks along +Z
-    if cut:
-        _, _, old_to_new = meshgen.cut_back(V, F, axis=2)
-        v = int(old_to_new[v])
-    return v
 
 
 def landmark_errors_mm(result, V, landmarks, unit):

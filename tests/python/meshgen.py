@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 # Landmark name -> position in model.json's "multi_pie_68" list (subject's right = -X).
-LANDMARKS = {
+MULTI_PIE_68 = {
     "inner_eye_corner_r": 39,
     "inner_eye_corner_l": 42,
     "outer_eye_corner_r": 36,
@@ -43,10 +43,21 @@ LANDMARKS = {
     "nose_wing_l": 35,
     "mouth_corner_r": 48,
     "mouth_corner_l": 54,
-    "chin_tip": 8,
     "ear_base_r": 0,
     "ear_base_l": 16,
 }
+# The chin_tip is the pogonion, the most projecting point of the chin (Lanteri's chin point),
+# which Multi-PIE lacks (its point 8 is the bottom of the jaw line, under the chin): the vertex of
+# CHIN_PROFILE furthest forward in each sample. CHIN_PROFILE is ICT's midline from point 8's
+# vertex 966 up to the mentolabial sulcus, one vertex a few mm apart, the same in every identity.
+CHIN_PROFILE = (962, 963, 964, 968, 8, 7)
+LANDMARKS = (*list(MULTI_PIE_68)[:12], "chin_tip", "ear_base_r", "ear_base_l")
+
+
+def pogonion(V: np.ndarray) -> int:
+    """The chin_tip of an ICT sample V (model frame: the face looks along +Z)."""
+    return CHIN_PROFILE[int(np.argmax(V[list(CHIN_PROFILE), 2]))]
+
 
 MODEL_NAMES = (
     "stanford-bunny",
@@ -272,8 +283,9 @@ def ict_head(
             V = V + weight * np.asarray(expression_modes[names.index(name)], dtype=np.float64)
 
     F = _triangulate_polygons(ict["corners"], ict["counts"], rng)
-    landmarks = {name: int(ict["multi_pie_68"][k]) for name, k in LANDMARKS.items()}
-    return (*_as_mesh(V, F), landmarks)
+    landmarks = {name: int(ict["multi_pie_68"][k]) for name, k in MULTI_PIE_68.items()}
+    landmarks["chin_tip"] = pogonion(V)
+    return (*_as_mesh(V, F), {name: landmarks[name] for name in LANDMARKS})
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,12 +1,12 @@
 """`lanteri.measure` and `lanteri measure` against an independent numpy computation.
 
 The heads are ICT-FaceKit samples (meshgen.head_scan) with exact landmarks: every named landmark
-is an ICT vertex. From model.json's multi_pie_68 (meshgen.LANDMARKS): inner eye corners 39 (right)
-/ 42 (left), outer 36 / 45, brow mids 19 / 24, nose bridge 27, nose tip 30, nose wings 31 / 35,
-mouth corners 48 / 54, chin tip 8. The ear bases have no Multi-PIE index (meshgen's 0 / 16 are
-the ends of the jaw line, on the cheek): EAR_BASES are the neutral mesh's vertices nearest
-(-7.8, 0, 0.3) and (7.8, 0, 0.3) cm, the front of each ear at the height of the ear canal, where
-the tragus meets the cheek (a mirror-symmetric pair).
+is an ICT vertex. From model.json's multi_pie_68 (meshgen.MULTI_PIE_68): inner eye corners 39
+(right) / 42 (left), outer 36 / 45, brow mids 19 / 24, nose bridge 27, nose tip 30, nose wings
+31 / 35, mouth corners 48 / 54; the chin tip is the pogonion (meshgen.pogonion). The ear bases
+have no Multi-PIE index (meshgen's 0 / 16 are the ends of the jaw line, on the cheek): EAR_BASES
+are the neutral mesh's vertices nearest (-7.8, 0, 0.3) and (7.8, 0, 0.3) cm, the front of each
+ear at the height of the ear canal, where the tragus meets the cheek (a mirror-symmetric pair).
 """
 
 from __future__ import annotations

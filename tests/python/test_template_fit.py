@@ -238,4 +238,9 @@ def test_cli_segment_with_the_template(tmp_path, builtin_head):
 
 
 def test_meshgen_landmark_map_is_the_documented_one():
-    assert meshgen.LANDMARKS["nose_tip"] == 30 and meshgen.LANDMARKS["chin_tip"] == 8
+    assert meshgen.MULTI_PIE_68["nose_tip"] == 30 and "chin_tip" not in meshgen.MULTI_PIE_68
+    # The chin_tip is the pogonion: on the neutral head, 15 mm above point 8 (vertex 966, the
+    # bottom of the jaw line) and the most forward point of the chin's profile.
+    V, _, landmarks = meshgen.ict_head(0, identity_scale=0.0)
+    assert landmarks["chin_tip"] == 968
+    assert 1.3 < V[968, 1] - V[966, 1] < 1.7 and V[968, 2] > V[966, 2]  # cm
