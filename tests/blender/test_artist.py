@@ -793,9 +793,12 @@ def test_template_planes_are_named_and_a_preset_sets_borders_by_name(head, tmp_p
     planes = {r.region: r.plane for r in settings.regions}
     assert {"brow_l", "upper_eye_socket_l", "nose_tip", "chin"} <= set(planes.values())
     assert bpy.ops.lanteri.apply_preset(preset="sculpted") == {"FINISHED"}, settings.error
+    named = looks.preset("sculpted")["borders"]
+    scale = named[0]["exaggeration"]
+    assert scale > 1 and all(b["exaggeration"] == scale for b in named)
     scaled = {frozenset((planes[b.region], planes[b.other])) for b in settings.borders
-              if b.other >= 0 and b.exaggeration == pytest.approx(1.8)}
-    wanted = {frozenset(b["regions"]) for b in looks.preset("sculpted")["borders"]}
+              if b.other >= 0 and b.exaggeration == pytest.approx(scale)}
+    wanted = {frozenset(b["regions"]) for b in named}
     assert scaled == wanted
     from lanteri.blender import panels
 
