@@ -260,11 +260,6 @@ Stylizer::Stylizer(const Eigen::Ref<const MatrixX3d>& V, const Eigen::Ref<const 
   }
   // Positions in float: the output is float32, so double input adds nothing to it.
   V_ = V.cast<float>();
-  rest_normals_.resize(faces_.size());
-  for (size_t f = 0; f < faces_.size(); ++f) {
-    const auto& v = faces_[f];
-    rest_normals_[f] = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
-  }
   relief_ = std::make_unique<FoldRelief>(V_, float(first_fold_reach()));
   diagonal_ = bounding_box_diagonal(V);
   // Give the set-up's scratch memory back to the system, so what stays is what updates use.
@@ -502,7 +497,7 @@ void Stylizer::blend(const std::vector<int>* only) {
 
 double Stylizer::unfolding_share(int f) const {
   const auto& v = faces_[size_t(f)];
-  const Eigen::Vector3f& rest = rest_normals_[size_t(f)];
+  const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
   auto facing = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
     return rest.dot((b - a).cross(c - a));
   };
@@ -546,7 +541,7 @@ std::vector<std::pair<int, double>> Stylizer::folded_faces(bool moved_only) {
 
 float Stylizer::kept_area(int f) const {
   const auto& v = faces_[size_t(f)];
-  const Eigen::Vector3f& rest = rest_normals_[size_t(f)];
+  const Eigen::Vector3f rest = (V_.row(v[1]) - V_.row(v[0])).cross(V_.row(v[2]) - V_.row(v[0]));
   const Eigen::Vector3f now =
       (out_.row(v[1]) - out_.row(v[0])).cross(out_.row(v[2]) - out_.row(v[0]));
   return rest.dot(now) / std::max(rest.squaredNorm(), 1e-30f);

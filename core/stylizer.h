@@ -181,8 +181,7 @@ class Stylizer {
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;
   MatrixX3i F_;  // all faces during set-up; afterwards only those landmarks sit on
-  std::vector<std::array<int, 3>> faces_;      // the faces unfold() watches (watched_faces)
-  std::vector<Eigen::Vector3f> rest_normals_;  // theirs at rest, unnormalized (twice the area)
+  std::vector<std::array<int, 3>> faces_;  // the faces unfold() watches (watched_faces)
   std::unique_ptr<SurfaceTopology> topo_;
   std::unique_ptr<Abstraction> abstraction_;
   std::unique_ptr<SkinningPyramid> pyramid_;
