@@ -26,6 +26,19 @@ TEST(FaceTemplate, HasItsPlanesAndLandmarks) {
   EXPECT_NEAR(t.head_height, 22.0, 1.5);  // cm, chin to crown
 }
 
+// The chin tip is the pogonion, the chin's most projecting point, about 15 mm above the bottom of
+// the jaw line (Multi-PIE's point 8), from which the head height is measured.
+TEST(FaceTemplate, ChinTipIsThePogonionAboveTheJawLine) {
+  const FaceTemplate& t = face_template();
+  const Vec3 chin = landmark_position(t.V, t.F, t.landmarks.at("chin_tip"));
+  const double jaw_line = t.V.col(2).maxCoeff() - t.head_height;
+  EXPECT_NEAR(chin.x(), 0.0, 0.05);
+  EXPECT_GT(chin.z() - jaw_line, 1.0);  // cm; 1.50 now, 0 with the chin tip at point 8
+  EXPECT_LT(chin.z() - jaw_line, 2.0);
+  const Vec3 mouth = landmark_position(t.V, t.F, t.landmarks.at("mouth_corner_l"));
+  EXPECT_LT(chin.z(), mouth.z() - 1.0);  // well below the mouth
+}
+
 // The plane fields a fit reads inside the triangles give each triangle's centre its own plane
 // (but along the face's outline, which they draw through the triangles), and mirror images get
 // twin planes.
