@@ -51,7 +51,7 @@ MULTI_PIE_68 = {
 # CHIN_PROFILE furthest forward in each sample. CHIN_PROFILE is ICT's midline from point 8's
 # vertex 966 up to the mentolabial sulcus, one vertex a few mm apart, the same in every identity.
 CHIN_PROFILE = (962, 963, 964, 968, 8, 7)
-LANDMARKS = (*list(MULTI_PIE_68)[:12], "chin_tip", "ear_base_r", "ear_base_l")
+LANDMARKS = (*MULTI_PIE_68, "chin_tip")
 
 
 def pogonion(V: np.ndarray) -> int:
@@ -284,8 +284,7 @@ def ict_head(
 
     F = _triangulate_polygons(ict["corners"], ict["counts"], rng)
     landmarks = {name: int(ict["multi_pie_68"][k]) for name, k in MULTI_PIE_68.items()}
-    landmarks["chin_tip"] = pogonion(V)
-    return (*_as_mesh(V, F), {name: landmarks[name] for name in LANDMARKS})
+    return (*_as_mesh(V, F), {**landmarks, "chin_tip": pogonion(V)})
 
 
 # --------------------------------------------------------------------------------------------
