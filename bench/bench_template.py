@@ -1,6 +1,6 @@
 """Face template fit: landmark error per landmark, label consistency and speed, on ICT scans.
 
-    PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py            # 8 scans + speed
+    PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py            # 8 scans, agreement, speed
     PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py --quick    # 4 scans, 100k only
     PYTHONPATH=addon /usr/bin/python3 bench/bench_template.py --scans 24 # more identities
 
@@ -15,6 +15,7 @@ medians of 3 runs.
 from __future__ import annotations
 
 import argparse
+import itertools
 import statistics
 import sys
 import time
@@ -66,6 +67,29 @@ def landmark_figures(count: int, n_vertices: int) -> None:
     print(f"  {'all':20s} {np.mean(everything):6.2f} {max(everything):6.2f}")
 
 
+def agreement_figures(identities, n_vertices: int) -> None:
+    """The issue's region consistency: each pair of identities' labels compared at the model's
+    corresponding vertices (face_scans.label_agreement), fitted with no landmarks as the add-on
+    does, and with each scan's exact landmarks given, which bounds what better-found landmarks
+    could bring."""
+    print(f"label agreement between identities {identities[0]}-{identities[-1]} "
+          f"({len(identities)} scans of {n_vertices} vertices, cm; all pairs, mean / worst)")
+    scans = {seed: face_scans.face_scan(seed, n_vertices, unit="cm") for seed in identities}
+    models = {seed: meshgen.ict_head(seed)[:2] for seed in identities}
+    for steered in (False, True):
+        labels = {}
+        for seed, (V, F, lm) in scans.items():
+            given = {name: V[lm[name]].tolist() for name in face_scans.EXACT} if steered else None
+            labels[seed] = np.asarray(lanteri.fit_template(V, F, landmarks=given).labels)
+        pairs = [face_scans.label_agreement(scans[a][1], labels[a], len(scans[a][0]), scans[b][1],
+                                            labels[b], len(scans[b][0]), *models[a])
+                 for a, b in itertools.combinations(identities, 2)]
+        either, both = np.array(pairs).T
+        print(f"  {'exact landmarks given' if steered else 'no landmarks':22s} "
+              f"face either scan finds {either.mean():.4f} / {either.min():.4f}   "
+              f"face both find {both.mean():.4f} / {both.min():.4f}")
+
+
 def speed_figures(sizes, runs: int) -> None:
     print("speed (median of %d)" % runs)
     for n in sizes:
@@ -91,6 +115,7 @@ def main() -> int:
         print(f"skipped: {error}")
         return 0
     landmark_figures(4 if args.quick else args.scans, 30000)
+    agreement_figures(range(21, 24) if args.quick else range(21, 27), 30000)
     speed_figures((100000,) if args.quick else (100000, 400000), 1 if args.quick else 3)
     return 0
 

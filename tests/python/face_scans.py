@@ -23,6 +23,7 @@ import meshgen
 ICT_TO_BLENDER = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # (x, y, z) -> (x, -z, y)
 UNITS = {"mm": 10.0, "cm": 1.0, "m": 0.01}  # per ICT cm
 EXACT = tuple(name for name in meshgen.LANDMARKS if not name.startswith("ear_base"))
+ICT_FACE_VERTICES = 9409  # ICT's face part: vertices 0..9408, at the same index in every scan
 
 
 def _tilt(rng, degrees):
@@ -75,3 +76,19 @@ def vertex_labels(F, labels, n_vertices):
 
 def face_area(V, F):
     return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+
+
+def label_agreement(F_a, labels_a, n_a, F_b, labels_b, n_b, V_model, F_model):
+    """How two scans' face labels agree at the model's corresponding face vertices, weighted by
+    the model's vertex areas: (over the face either scan finds, over the face both find). The
+    first counts a vertex one scan labels and the other leaves outside as a disagreement (the
+    face's outline); the second leaves the outline out."""
+    n = ICT_FACE_VERTICES
+    a = vertex_labels(F_a, np.asarray(labels_a), n_a)[:n]
+    b = vertex_labels(F_b, np.asarray(labels_b), n_b)[:n]
+    area = np.zeros(n)
+    inside = F_model[(F_model < n).all(1)]
+    np.add.at(area, inside.ravel(), np.repeat(face_area(V_model, inside), 3) / 3)
+    same = a == b
+    either, both = (a >= 0) | (b >= 0), (a >= 0) & (b >= 0)
+    return area[either & same].sum() / area[either].sum(), area[both & same].sum() / area[both].sum()

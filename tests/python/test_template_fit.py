@@ -61,18 +61,10 @@ def test_labels_agree_between_identities():
     """Two identities' labels, compared at the model's corresponding vertices."""
     scans = [shared_or_skip(face_scans.face_scan, seed, 12000, unit=unit)
              for seed, unit in ((21, "cm"), (22, "m"))]
-    n = 9409  # ICT's face part: vertices 0..9408, at the same index in every scan
-    per_vertex = []
-    for V, F, _ in scans:
-        r = lanteri.fit_template(V, F)
-        per_vertex.append(face_scans.vertex_labels(F, np.asarray(r.labels), len(V))[:n])
-    V0, F0 = scans[0][0][:n], scans[0][1]
-    area = np.zeros(n)
-    inside = F0[(F0 < n).all(1)]
-    np.add.at(area, inside.ravel(), np.repeat(face_scans.face_area(V0, inside), 3) / 3)
-    a, b = per_vertex
-    on_face = (a >= 0) | (b >= 0)
-    agree = area[on_face & (a == b)].sum() / area[on_face].sum()
+    fits = [lanteri.fit_template(V, F) for V, F, _ in scans]
+    (Va, Fa, _), (Vb, Fb, _) = scans
+    agree, _ = face_scans.label_agreement(Fa, fits[0].labels, len(Va), Fb, fits[1].labels, len(Vb),
+                                          Va, Fa)
     # The issue asks for 90%; the fit reaches 83% on these two (borders move by a few mm between
     # identities), so this guards what there is.
     assert agree >= 0.80, agree
