@@ -21,8 +21,11 @@ option(LANTERI_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs c
 set(LANTERI_PYTHON_OUTPUT_DIR "${PROJECT_SOURCE_DIR}/addon/lanteri" CACHE PATH
     "Folder the _core extension is written to")
 if(LANTERI_SANITIZE)
+  # Line tables are all a sanitizer report's stack needs (file:line); full debug information
+  # for Ceres's and Eigen's templates took most of this build's time.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer -g)
+                      -fno-omit-frame-pointer
+                      $<IF:$<CXX_COMPILER_ID:Clang>,-gline-tables-only,-g>)
   add_link_options(-fsanitize=address,undefined)
   if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     # One shared ASan runtime for programs and the Python extension alike: the Python tests

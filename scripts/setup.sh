@@ -11,7 +11,7 @@ core=(build-essential cmake pkg-config libeigen3-dev libceres-dev libopenmesh-de
       pybind11-dev nlohmann-json3-dev python3-dev python3-numpy libgtest-dev libbenchmark-dev)
 # clang, its OpenMP and its sanitizer/libFuzzer runtime for scripts/sanitize.sh (the runtime
 # package is named after clang's version: libclang-rt-14-dev on Debian 12, -19- on Debian 13).
-extra=(python3-pytest python3-pyflakes clang-format blender xvfb xdotool python3-venv clang libomp-dev)
+extra=(python3-pytest python3-pytest-xdist python3-pyflakes clang-format blender xvfb xdotool python3-venv clang libomp-dev)
 wanted=("${core[@]}")
 [[ "${1:-}" == "--all" ]] && wanted+=("${extra[@]}")
 [[ "${1:-}" == "--render" ]] && wanted+=(blender)  # the main job's report renders with Blender

@@ -15,15 +15,11 @@ echo "== C++ tests"
 (cd build && ctest --output-on-failure -j"$(nproc)")
 
 echo "== Python tests"
-PYTHONPATH=addon /usr/bin/python3 -m pytest -q tests/python
+PYTHONPATH=addon /usr/bin/python3 -m pytest -q -n "$(nproc)" tests/python
 
-echo "== Blender tests (headless)"
+echo "== Blender tests (headless): Debian's Blender and each bpy module, $(nproc) at a time"
 scripts/make_release.sh >/dev/null  # the suites install build/lanteri-<version>.zip
-blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py -- -q
-for python in $(scripts/bpy_venvs.sh --list); do
-  echo "== Blender tests (headless, bpy $("$python" -c 'import bpy; print(bpy.app.version_string)'))"
-  "$python" tests/blender/run.py -q
-done
+scripts/blender_suites.sh -q
 
 echo "== Blender in a window (Xvfb, real mouse and keys with xdotool)"
 /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/gui
