@@ -34,12 +34,29 @@ if [[ "$python311" != /usr/bin/python3 ]] && ! ls addon/lanteri/_core.cpython-31
   cmake -S . -B build/py311 -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE="$python311" >/dev/null
   cmake --build build/py311 --target _core -j"$(nproc)"
 fi
+# The missing ones all at once (each mostly waits on the download and the unpacking), each into
+# its own log, printed if it fails.
+mkdir -p build
+pids=()
+names=()
 for v in "${VERSIONS[@]}"; do
   venv=build/venv-bpy-$v
   if [[ -x $venv/bin/python ]] && "$venv/bin/python" -c "import bpy, pytest" 2>/dev/null; then
     continue
   fi
   echo "== bpy $v into $venv"
-  "$python311" -m venv --clear "$venv"
-  "$venv/bin/python" -m pip install -q --disable-pip-version-check "bpy==$v" "numpy<2" pytest
+  ("$python311" -m venv --clear "$venv" &&
+    "$venv/bin/python" -m pip install -q --disable-pip-version-check "bpy==$v" "numpy<2" pytest) \
+    >"build/venv-bpy-$v.log" 2>&1 &
+  pids+=($!)
+  names+=("$v")
 done
+failed=0
+for i in "${!pids[@]}"; do
+  if ! wait "${pids[i]}"; then
+    echo "== bpy ${names[i]}: the install failed (build/venv-bpy-${names[i]}.log):"
+    cat "build/venv-bpy-${names[i]}.log"
+    failed=1
+  fi
+done
+exit "$failed"
