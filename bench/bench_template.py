@@ -80,9 +80,9 @@ def agreement_figures(identities, n_vertices: int) -> None:
         labels = {}
         for seed, (V, F, lm) in scans.items():
             given = {name: V[lm[name]].tolist() for name in face_scans.EXACT} if steered else None
-            labels[seed] = np.asarray(lanteri.fit_template(V, F, landmarks=given).labels)
-        pairs = [face_scans.label_agreement(scans[a][1], labels[a], len(scans[a][0]), scans[b][1],
-                                            labels[b], len(scans[b][0]), *models[a])
+            fit = lanteri.fit_template(V, F, landmarks=given)
+            labels[seed] = face_scans.vertex_labels(F, np.asarray(fit.labels), len(V))
+        pairs = [face_scans.label_agreement(labels[a], labels[b], *models[a])
                  for a, b in itertools.combinations(identities, 2)]
         either, both = np.array(pairs).T
         print(f"  {'exact landmarks given' if steered else 'no landmarks':22s} "

@@ -78,14 +78,13 @@ def face_area(V, F):
     return 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
 
 
-def label_agreement(F_a, labels_a, n_a, F_b, labels_b, n_b, V_model, F_model):
-    """How two scans' face labels agree at the model's corresponding face vertices, weighted by
-    the model's vertex areas: (over the face either scan finds, over the face both find). The
-    first counts a vertex one scan labels and the other leaves outside as a disagreement (the
-    face's outline); the second leaves the outline out."""
+def label_agreement(a, b, V_model, F_model):
+    """How two scans' per-vertex labels (vertex_labels) agree at the model's corresponding face
+    vertices, weighted by the model's vertex areas: (over the face either scan finds, over the
+    face both find). The first counts a vertex one scan labels and the other leaves outside as a
+    disagreement (the face's outline); the second leaves the outline out."""
     n = ICT_FACE_VERTICES
-    a = vertex_labels(F_a, np.asarray(labels_a), n_a)[:n]
-    b = vertex_labels(F_b, np.asarray(labels_b), n_b)[:n]
+    a, b = np.asarray(a)[:n], np.asarray(b)[:n]
     area = np.zeros(n)
     inside = F_model[(F_model < n).all(1)]
     np.add.at(area, inside.ravel(), np.repeat(face_area(V_model, inside), 3) / 3)

@@ -61,10 +61,9 @@ def test_labels_agree_between_identities():
     """Two identities' labels, compared at the model's corresponding vertices."""
     scans = [shared_or_skip(face_scans.face_scan, seed, 12000, unit=unit)
              for seed, unit in ((21, "cm"), (22, "m"))]
-    fits = [lanteri.fit_template(V, F) for V, F, _ in scans]
-    (Va, Fa, _), (Vb, Fb, _) = scans
-    agree, _ = face_scans.label_agreement(Fa, fits[0].labels, len(Va), Fb, fits[1].labels, len(Vb),
-                                          Va, Fa)
+    a, b = (face_scans.vertex_labels(F, np.asarray(lanteri.fit_template(V, F).labels), len(V))
+            for V, F, _ in scans)
+    agree, _ = face_scans.label_agreement(a, b, *scans[0][:2])
     # The issue asks for 90%; the fit reaches 83% on these two (borders move by a few mm between
     # identities), so this guards what there is.
     assert agree >= 0.80, agree
