@@ -12,11 +12,12 @@ mkdir -p "$logs"
 rm -f "$logs"/*.log "$logs"/*.rc
 
 names=(blender)
-commands=("blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py -- $*")
+# Each suite's command, to which the arguments are appended (its words split; they hold no spaces).
+commands=("blender -b --factory-startup --python-exit-code 1 --python tests/blender/run.py --")
 for python in $(scripts/bpy_venvs.sh --list); do
   version=${python#build/venv-bpy-}
   names+=("bpy-${version%%/*}")
-  commands+=("$python tests/blender/run.py $*")
+  commands+=("$python tests/blender/run.py")
 done
 
 # Lane k runs suites k, k + lanes, ... one after another.
@@ -25,7 +26,7 @@ for ((lane = 0; lane < lanes; ++lane)); do
   (
     for ((i = lane; i < ${#names[@]}; i += lanes)); do
       rc=0
-      ${commands[i]} >"$logs/${names[i]}.log" 2>&1 || rc=$?
+      ${commands[i]} "$@" >"$logs/${names[i]}.log" 2>&1 || rc=$?
       echo "$rc" >"$logs/${names[i]}.rc"
     done
   ) &
