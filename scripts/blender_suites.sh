@@ -22,6 +22,7 @@ done
 
 # Lane k runs suites k, k + lanes, ... one after another.
 lanes=$(nproc)
+echo "== Blender tests (headless): ${names[*]}, $lanes at a time"
 for ((lane = 0; lane < lanes; ++lane)); do
   (
     for ((i = lane; i < ${#names[@]}; i += lanes)); do

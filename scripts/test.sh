@@ -17,7 +17,6 @@ echo "== C++ tests"
 echo "== Python tests"
 PYTHONPATH=addon /usr/bin/python3 -m pytest -q -n "$(nproc)" tests/python
 
-echo "== Blender tests (headless): Debian's Blender and each bpy module, $(nproc) at a time"
 scripts/make_release.sh >/dev/null  # the suites install build/lanteri-<version>.zip
 scripts/blender_suites.sh -q
 
