@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import meshgen
 from conftest import face_normals, region_plane_angles, shared_or_skip
+from look_figures import EXAGGERATIONS as EXAGGERATIONS_OF_THE_TABLE, TARGETS, look_figures
 
 import lanteri
 
@@ -456,6 +457,34 @@ def test_the_exaggeration_reads_the_same_at_a_finer_resolution():
         P = s.update()
         openings.append(dense_plane_opening(V, P, F, labels, s.abstraction.adjacency[:, :2]))
     assert 0.75 < openings[1] / openings[0] < 1.33, openings
+
+
+def test_the_look_table_holds_on_the_first_head():
+    """Issue 8's table on bench/bench_look.py's first head (ICT identity 0, 30k, cm, 24 VSA regions,
+    chord 0.2, its exact landmarks, Lanteri on): lambda_d 0 gives the scan back, 1 opens the
+    planes 1.5-2.5 degrees and moves the head 1-1.5 % of its diagonal, 2.3 5-8 degrees and 3-5 %,
+    2.9 under 8 %, the Lanteri measurements within 0.5 / 1 / 1.5 %, no well-shaped triangle flips.
+    The table is read on one head's variants (README, "The look, measured"); other identities
+    open more (the conftest's head_scan, identity 3, opens 3.4 degrees at 1)."""
+    V, F, lm = shared_or_skip(meshgen.head_scan, 30000, seed=0)
+    labels = np.asarray(lanteri.segment_vsa(V, F, regions=24, seed=0))
+    s = lanteri.Stylizer(V, F, labels, lm)
+    abstract_labels = np.asarray(s.abstraction.labels)
+    K = s.abstraction.region_count
+    for lam in EXAGGERATIONS_OF_THE_TABLE:
+        s.set_params(exaggeration=lam)
+        P = s.update().astype(np.float64)
+        figures = look_figures(s, V, F, abstract_labels, K, P)
+        (open_lo, open_hi), (move_lo, move_hi), lanteri_most = TARGETS[lam]
+        # Regression figures: 0 / 2.21 / 5.41 / 8.55 degrees, 0 / 1.30 / 3.29 / 4.08 %, Lanteri
+        # 0 / 0.14 / 0.36 / 0.46 %, no flips.
+        if lam == 0.0:  # the scan back, to the output's float32
+            assert np.array_equal(P, V.astype(np.float32).astype(np.float64))
+            continue
+        assert open_lo <= figures["planes_open_deg"] <= open_hi, (lam, figures)
+        assert move_lo <= figures["max_displacement_pct"] <= move_hi, (lam, figures)
+        assert figures["lanteri_pct"] <= lanteri_most, (lam, figures)
+        assert figures["flips"] == 0, (lam, figures)
 
 
 def anchor_errors(s, V, P):
