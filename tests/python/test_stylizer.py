@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import meshgen
 from conftest import face_normals, region_plane_angles, shared_or_skip
-from look_figures import EXAGGERATIONS as EXAGGERATIONS_OF_THE_TABLE, TARGETS, look_figures
+import look_figures
 
 import lanteri
 
@@ -471,11 +471,11 @@ def test_the_look_table_holds_on_the_first_head():
     s = lanteri.Stylizer(V, F, labels, lm)
     abstract_labels = np.asarray(s.abstraction.labels)
     K = s.abstraction.region_count
-    for lam in EXAGGERATIONS_OF_THE_TABLE:
+    for lam in look_figures.EXAGGERATIONS:
         s.set_params(exaggeration=lam)
         P = s.update().astype(np.float64)
-        figures = look_figures(s, V, F, abstract_labels, K, P)
-        (open_lo, open_hi), (move_lo, move_hi), lanteri_most = TARGETS[lam]
+        figures = look_figures.look_figures(s, V, F, abstract_labels, K, P)
+        (open_lo, open_hi), (move_lo, move_hi), lanteri_most = look_figures.TARGETS[lam]
         # Regression figures: 0 / 2.21 / 5.41 / 8.55 degrees, 0 / 1.30 / 3.29 / 4.08 %, Lanteri
         # 0 / 0.14 / 0.36 / 0.46 %, no flips.
         if lam == 0.0:  # the scan back, to the output's float32
@@ -485,6 +485,14 @@ def test_the_look_table_holds_on_the_first_head():
         assert move_lo <= figures["max_displacement_pct"] <= move_hi, (lam, figures)
         assert figures["lanteri_pct"] <= lanteri_most, (lam, figures)
         assert figures["flips"] == 0, (lam, figures)
+        if lam == 2.3:
+            # The transfer (issue 8, item 2), where this head meets it: the refitted planes turn
+            # with the coarse ones on the whole (area-weighted 1.00), and the output lands within
+            # 20 % of every moving anchor's coarse motion (0 of 57 over). Their least region
+            # (0.60) is short of 0.85: README, "The look, measured".
+            transfer = look_figures.transfer_figures(s, V, F, abstract_labels, K, P)
+            assert 0.85 <= transfer["rotation_ratio_mean"] <= 1.15, transfer
+            assert transfer["anchors_over_20pct"] == 0, transfer
 
 
 def anchor_errors(s, V, P):
