@@ -46,6 +46,7 @@ import lanteri  # noqa: E402
 import meshgen  # noqa: E402
 from look_figures import EXAGGERATIONS, TARGETS, look_figures, transfer_figures  # noqa: E402
 
+
 def run_head(V, F, landmarks, labels, chord_tolerance):
     s = lanteri.Stylizer(V, F, labels, landmarks, chord_tolerance=chord_tolerance)
     labels = np.asarray(s.abstraction.labels)

@@ -49,7 +49,7 @@ def well_shaped(V, F, min_degrees=5.0):
 
 def facing_the_surface(V, F, max_degrees=90.0):
     """Faces within max_degrees of the mean of their corners' (area-weighted) vertex normals."""
-    n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    n, _ = face_normals_areas(V, F)
     vertex = np.zeros_like(V)
     for k in range(3):
         np.add.at(vertex, F[:, k], n)

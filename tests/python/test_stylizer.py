@@ -434,14 +434,11 @@ def test_cancelling_from_another_thread_stops_the_setup_soon():
 def dense_plane_opening(V, P, F, labels, pairs) -> float:
     """Mean |change| (degrees) of the angle between adjacent regions' planes refitted on the
     dense mesh (area-weighted normals), from V to P."""
+    K = labels.max() + 1
+
     def angles(X):
-        n = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
-        K = labels.max() + 1
-        sums = np.zeros((K, 3))
-        np.add.at(sums, labels[labels >= 0], n[labels >= 0])
-        sums /= np.linalg.norm(sums, axis=1, keepdims=True)
-        cos = np.clip(np.sum(sums[pairs[:, 0]] * sums[pairs[:, 1]], axis=1), -1, 1)
-        return np.degrees(np.arccos(cos))
+        n = look_figures.region_planes(X, F, labels, K)
+        return look_figures.angle(n[pairs[:, 0]], n[pairs[:, 1]])
     return float(np.mean(np.abs(angles(P.astype(np.float64)) - angles(V))))
 
 
