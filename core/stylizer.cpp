@@ -627,20 +627,30 @@ double Stylizer::fold_reach() const {
 
 void Stylizer::settle_correction(bool cold, bool interactive) {
   // Lower the correction around the folds (at most kLocalPasses passes), then patch the output
-  // where it still folds (at most kPatchPasses; the last is not checked again). Each pass redoes
-  // only the vertices whose share it lowered, and its check only the faces those moved. The
-  // Lanteri constraints see the correction at their landmarks, so with them on, reliefs that
-  // lowered it there are followed by one warm re-solve with the shares as they ended (capped in a
-  // drag's frame, like its first solve) and a whole blend, which the patches' check then reads.
-  // The patches leave the landmarks' vertices be (but where a landmark's own triangle folds), so
-  // they need no solve.
-  // Each of the first two reliefs that lowered it at a landmark used to re-solve, and the last
-  // once more: on the 375k head 2.0 re-solves an update, each with a whole blend and check (about
-  // 15 ms). One re-solve after the reliefs, the two interleaved on one head: the 375k head's
-  // exaggeration updates 64-75 -> 45 ms at the median, its drag frames 79 -> 61 ms (Lanteri at
-  // worst while dragging 0.57 -> 0.30 %), a Flatten drag's 97 -> 85 ms; at 30k the same times;
-  // bench/bench_look.py's figures the same but for noise flips (facing 0) on the 375k head.
+  // where it still folds (at most kPatchPasses; the last is not checked again). The Lanteri
+  // constraints see the correction at their landmarks, so with them on, each of the first
+  // kSolves passes that lowers it there is followed by a warm re-solve and a whole blend, which
+  // the next check then reads. Other passes redo only the vertices whose share they lowered, and
+  // their check only the faces those moved; a plain update re-solves once more before the patches
+  // if they lowered it at a landmark. A drag's frame re-solves kSolves times at most. The patches
+  // leave the landmarks' vertices be (but where a landmark's own triangle folds), so they need no
+  // solve. (Most reliefs stay clear of the
+  // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
+  // regions' whole correction.)
+  constexpr int kSolves = 2;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
+  int solves = 0;
+  auto solve_again = [&] {
+    if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
+    const int iterations = last_solved_ ? last_solve_.iterations : 0;
+    last_solve_ = solve_coarse(cold, interactive);
+    scaled_state_ = solver_->state();
+    last_solve_.iterations += iterations;
+    last_solved_ = true;
+    ++solves;
+    refresh_transforms();
+    blend();
+  };
   bool moved_only = false, checked = false;
   waiting_.clear();
   while (timings_.unfold_passes < kLocalPasses) {
@@ -650,24 +660,24 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
       break;
     }
     ++timings_.unfold_passes;
-    blend(&moved);
-    moved_only = true;
+    // A relief that leaves the landmarks' shares as they were leaves the solve as it was. A
+    // drag's frame re-solves at most kSolves times in all (its finish redoes them).
+    if (resolve && solves < kSolves && solver_->set_correction_share(share_)) {
+      solve_again();
+      moved_only = false;
+    } else {
+      blend(&moved);
+      moved_only = true;
+    }
   }
-  // The re-solve, so that the Lanteri constraints hold the output that is shown (the 375k head at
-  // lambda_d 2.9, after 2.3, with the fold guards at weight 30: 1.74 % when the last relief went
-  // unsolved, 0.69 % solved). Only after a relief (moved_only): with none, a face landmark's
-  // barycentric weights summing to 1 - 1e-16 read as a change of its share. A relief that leaves
-  // the landmarks' shares as they were leaves the solve as it was.
-  bool resolved = false;
-  if (resolve && moved_only && solver_->set_correction_share(share_)) {
-    if (!scaled_state_.empty()) solver_->set_state(scaled_state_);
-    const int iterations = last_solved_ ? last_solve_.iterations : 0;
-    last_solve_ = solve_coarse(cold, interactive);
-    scaled_state_ = solver_->state();
-    last_solve_.iterations += iterations;
-    last_solved_ = resolved = true;
-    refresh_transforms();
-    blend();
+  // The passes after the last re-solve may have lowered the correction at a landmark: a plain
+  // update solves once more with the shares as they ended, so that the Lanteri constraints hold
+  // the output that is shown (the 375k head at lambda_d 2.9, after 2.3, with the fold guards at
+  // weight 30: 1.74 -> 0.69 %). A drag's frame leaves that to its finish. (Only after a pass that
+  // did not re-solve: with no pass at all, a face landmark's barycentric weights summing to
+  // 1 - 1e-16 read as a change.)
+  if (resolve && !interactive && moved_only && solver_->set_correction_share(share_)) {
+    solve_again();
     moved_only = checked = false;
   }
   // Then the output is patched where it still folds (the last patch is not checked again).
@@ -676,7 +686,7 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
     moved_only = true;
     checked = false;
   }
-  if (!resolved) scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
+  if (solves == 0) scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
 }
 
 SolveReport Stylizer::solve_coarse(bool converge, bool interactive) {

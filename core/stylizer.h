@@ -158,8 +158,8 @@ class Stylizer {
   static constexpr int kPatchPasses = 3;
   // The first pass's reach, also the relief grid's cell.
   double first_fold_reach() const { return kFoldReach * solver_->mean_edge_length(); }
-  // Unfold passes, then patches; with the Lanteri constraints on, reliefs that change the
-  // correction at a landmark are followed by one re-solve and a whole blend. cold (the
+  // Unfold passes, then patches; with the Lanteri constraints on, a pass that changes the
+  // correction at a landmark is followed by a re-solve and a whole blend (at most two). cold (the
   // first update, a one-shot result such as the CLI's, and a drag's finish): a re-solve converges
   // as fully as the first solve; interactive: it is capped like the update's own solve.
   void settle_correction(bool cold, bool interactive);

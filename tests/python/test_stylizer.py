@@ -178,7 +178,7 @@ def test_transfer_only_changes_do_not_resolve(builtin_head):
 
 def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
     """update(interactive=True), a slider being dragged: each solve stops after a few steps (the
-    update's main solve and the one re-solve after unfolding), the warm starts carry it on
+    update's main solve and at most two re-solves after unfolding), the warm starts carry it on
     from update to update, and the next plain update finishes it where a solve from rest ends."""
     V, F, lm = head_scan
     labels = lanteri.segment_vsa(V, F, regions=24)
@@ -195,7 +195,7 @@ def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
             s.update(interactive)
             assert s.timings["solved"]
             if interactive:
-                assert s.last_solve["iterations"] <= 2 * cap
+                assert s.last_solve["iterations"] <= 3 * cap
                 stopped_short |= not s.settled
             else:
                 assert s.settled
@@ -215,10 +215,9 @@ def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
     s = lanteri.Stylizer(V, F, labels, lm)
     s.set_params(exaggeration=1.0, planarize=0.5)
     direct = np.array(s.update(), dtype=np.float64)
-    # The last drag frame is already close to it (0.35 % of the diagonal, a temple region whose
-    # capped solves lag), and the finished drag and the plain path end where it does (0.0006 and
-    # 0.05 %; 0.0002 and 0.16 % when each of the first two reliefs re-solved, Stylizer's
-    # settle_correction):
+    # The last drag frame is already close to it (0.64 % of the diagonal, a temple region whose
+    # capped solves lag; 0.56 % when folds the reliefs left scaled their regions' whole
+    # correction), and the finished drag and the plain path end where it does (0.0002 and 0.16 %):
     # a drag's finish converges as a solve from rest does, and the unfolding relieves a face by a
     # share that grows continuously as it shrinks (Stylizer::kKeptArea), and patches it by an
     # amount that does (FoldRelief::patch), so paths that step differently unfold alike.
