@@ -230,6 +230,41 @@ def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
     assert np.abs(ends[False] - direct).max() < 2.5e-3 * diagonal
 
 
+def test_smoothing_after_planarizing_keeps_the_reliefs_and_the_solve():
+    """A smoothing change only re-blends: after bench/bench_pipeline.py's sequence on its 30k head
+    (exaggeration updates, an exaggeration and a Flatten drag, then planarization updates), the
+    reliefs' shares hold the folds the last solves made, so small smoothing steps find none and do
+    not re-solve. An update that re-solved once after its reliefs and left what that solve folded
+    to the patches (2026-12-25, not kept) made each of these steps find those folds again and
+    re-solve: 12-40 ms each instead of 3."""
+    V, F, lm = shared_or_skip(meshgen.head_scan, 30000, seed=0)
+    s = lanteri.Stylizer(V, F, lanteri.segment_vsa(V, F, regions=24), lm)
+    for w in (1.0, 1.2, 0.9):
+        s.set_params(exaggeration=w)
+        s.update()
+    for i in range(10):
+        s.set_params(exaggeration=1.0 + 0.2 * np.sin(i))
+        s.update()
+    for change in ({"exaggeration": lambda i: 1.0 + 0.2 * np.sin(i)},
+                   {"planarize": lambda i: 0.1 + 0.02 * i}):
+        (name, value), = change.items()
+        for i in range(10):
+            s.set_params(**{name: float(value(i))})
+            s.update(interactive=True)
+        s.update()
+    s.set_params(planarize=0.0)
+    s.update()
+    for i in range(5):
+        s.set_params(planarize=0.1 + 0.02 * i)
+        s.update()
+    resolves = 0
+    for i in range(1, 5):
+        s.set_params(smoothing=1.0 + 0.05 * i)
+        s.update()
+        resolves += s.timings["solved"]
+    assert resolves <= 1
+
+
 def test_lanteri_constraints_see_planarization(head_scan):
     """T(p) includes T^p(mu) (Eq. 3, 11): with landmarks, planarizing re-solves and the
     measurements stay closer than with the constraints off."""
