@@ -73,19 +73,18 @@ void for_each_blend_region(const BlendWeights& w, int v, int K, Fn&& fn) {
   }
 }
 
-// The faces unfold() watches: their corners are all at least 1 degree, and they face the
-// surface's way (within 90 degrees of the mean normal at their corners). Needles (a scan's noisy
+// The faces unfold() watches: their corners are all at least 1 degree. Needles (a scan's noisy
 // centroid splits) flip under any smooth deformation that shears them, whatever the correction
-// does, and a noise triangle that faces against the surface is turned the surface's way by a
-// flip. Those standing steeply across it are watched: a 60 degree limit, which the ring-wide
-// blend needed, left 4 of them flipped at lambda_d 2.3 on a noisy 375k head (the metric blend
-// scales for them at little cost: 1 flip, facing against, and the planes open 6.23 degrees
-// instead of 6.28).
+// does. Triangles that face against the surface (over 90 degrees from the mean normal at their
+// corners: a scan's noise) are watched too, since 2026-12-25: a flip turns them the surface's
+// way, but it is a flip all the same, and bench/bench_look.py's table showed 3 of them on the
+// 375k head at lambda_d 2.9, 1 on its own VSA cut at 2.3 and 3 on the face template's planes at
+// 2.9 (none now). They cost the 375k head's updates 5-12 % (about 7 % more faces to check and
+// relieve; one Stylizer each, updates interleaved), nothing measurable at 30k but planarization
+// (1.13x).
 std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>& V,
                                               const MatrixX3i& F) {
   const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);
-  const MatrixX3d face_normal = face_geometry(V, F).normal;
-  const MatrixX3d vertex_normal = vertex_normals(V, F);
   std::vector<std::array<int, 3>> out;
   out.reserve(size_t(F.rows()));
   for (int f = 0; f < int(F.rows()); ++f) {
@@ -97,9 +96,6 @@ std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>&
       const double c = n > 0 ? a.dot(b) / n : 1.0;
       ok = c < max_cos && c > min_cos;
     }
-    Vec3 surface = Vec3::Zero();
-    for (int k = 0; k < 3; ++k) surface += vertex_normal.row(F(f, k));
-    ok = ok && face_normal.row(f).dot(surface) > 0.0;
     if (!ok) continue;
     // Each face starts at its smallest vertex (a rotation keeps its orientation), and the faces
     // go in that vertex's order, so a check reads the first corner's positions in memory order.
