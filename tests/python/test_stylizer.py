@@ -527,6 +527,22 @@ def test_the_look_table_holds_on_the_first_head():
             assert transfer["anchors_over_20pct"] == 0, transfer
 
 
+def test_the_scans_noise_triangles_do_not_flip_on_the_templates_planes():
+    """The unfolding watches the triangles of a scan's noise that face against the surface too: on
+    bench/bench_look.py's first head on the face template's planes, lambda_d 1 / 2.3 / 2.9 flip no
+    well-shaped triangle (three of those flipped at 2.9 while they were left unwatched)."""
+    V, F, lm = shared_or_skip(meshgen.head_scan, 30000, seed=0)
+    labels = np.asarray(lanteri.fit_template(V, F, up="y", forward="z").labels)
+    s = lanteri.Stylizer(V, F, labels, lm)
+    abstract_labels = np.asarray(s.abstraction.labels)
+    K = s.abstraction.region_count
+    for lam in look_figures.EXAGGERATIONS:
+        s.set_params(exaggeration=lam)
+        P = s.update().astype(np.float64)
+        figures = look_figures.look_figures(s, V, F, abstract_labels, K, P)
+        assert figures["flips"] == 0, (lam, figures)
+
+
 def anchor_errors(s, V, P):
     """|output - coarse motion| / |coarse motion| at the anchors that move at least a tenth of
     the most (from the rest state, which the transfer maps from)."""
