@@ -80,8 +80,8 @@ void for_each_blend_region(const BlendWeights& w, int v, int K, Fn&& fn) {
 // way, but it is a flip all the same, and bench/bench_look.py's table showed 3 of them on the
 // 375k head at lambda_d 2.9, 1 on its own VSA cut at 2.3 and 3 on the face template's planes at
 // 2.9 (none now). They cost the 375k head's updates 5-12 % (about 7 % more faces to check and
-// relieve; one Stylizer each, updates interleaved), nothing measurable at 30k but planarization
-// (1.13x).
+// relieve; two Stylizers on one head, their updates interleaved), nothing measurable at 30k but
+// planarization (1.13x).
 std::vector<std::array<int, 3>> watched_faces(const Eigen::Ref<const MatrixX3d>& V,
                                               const MatrixX3i& F) {
   const double min_cos = std::cos(179.0 * M_PI / 180.0), max_cos = std::cos(1.0 * M_PI / 180.0);

@@ -233,10 +233,10 @@ def test_a_drag_solves_a_few_steps_and_the_rest_finishes_it(head_scan):
 def test_smoothing_after_planarizing_keeps_the_reliefs_and_the_solve():
     """A smoothing change only re-blends: after bench/bench_pipeline.py's sequence on its 30k head
     (exaggeration updates, an exaggeration and a Flatten drag, then planarization updates), the
-    reliefs' shares hold the folds the last solves made, so small smoothing steps find none and do
-    not re-solve. An update that re-solved once after its reliefs and left what that solve folded
-    to the patches (2026-12-25, not kept) made each of these steps find those folds again and
-    re-solve: 12-40 ms each instead of 3."""
+    reliefs' shares hold the folds the last solves made, so small smoothing steps find few new
+    ones and seldom re-solve (none of the four here). An update that re-solved once after its
+    reliefs and left what that solve folded to the patches (2026-12-25, not kept) made each of
+    these steps find those folds again and re-solve: 12-40 ms each instead of 3."""
     V, F, lm = shared_or_skip(meshgen.head_scan, 30000, seed=0)
     s = lanteri.Stylizer(V, F, lanteri.segment_vsa(V, F, regions=24), lm)
     for w in (1.0, 1.2, 0.9):
