@@ -491,6 +491,20 @@ def test_the_exaggeration_reads_the_same_at_a_finer_resolution():
     assert 0.75 < openings[1] / openings[0] < 1.33, openings
 
 
+def look_table_rows(V, F, labels, lm):
+    """bench/bench_look.py's pass over one head: for each lambda_d of its table in turn, on one
+    Stylizer, (lambda_d, the output, its look figures, a function giving its transfer figures)."""
+    s = lanteri.Stylizer(V, F, labels, lm)
+    abstract_labels = np.asarray(s.abstraction.labels)
+    K = s.abstraction.region_count
+    for lam in look_figures.EXAGGERATIONS:
+        s.set_params(exaggeration=lam)
+        P = s.update().astype(np.float64)
+        figures = look_figures.look_figures(s, V, F, abstract_labels, K, P)
+        transfer = lambda P=P: look_figures.transfer_figures(s, V, F, abstract_labels, K, P)  # noqa: E731
+        yield lam, P, figures, transfer
+
+
 def test_the_look_table_holds_on_the_first_head():
     """Issue 8's table on bench/bench_look.py's first head (ICT identity 0, 30k, cm, 24 VSA regions,
     chord 0.2, its exact landmarks, Lanteri on): lambda_d 0 gives the scan back, 1 opens the
@@ -500,13 +514,7 @@ def test_the_look_table_holds_on_the_first_head():
     open more (the conftest's head_scan, identity 3, opens 3.4 degrees at 1)."""
     V, F, lm = shared_or_skip(meshgen.head_scan, 30000, seed=0)
     labels = np.asarray(lanteri.segment_vsa(V, F, regions=24, seed=0))
-    s = lanteri.Stylizer(V, F, labels, lm)
-    abstract_labels = np.asarray(s.abstraction.labels)
-    K = s.abstraction.region_count
-    for lam in look_figures.EXAGGERATIONS:
-        s.set_params(exaggeration=lam)
-        P = s.update().astype(np.float64)
-        figures = look_figures.look_figures(s, V, F, abstract_labels, K, P)
+    for lam, P, figures, transfer_figures in look_table_rows(V, F, labels, lm):
         (open_lo, open_hi), (move_lo, move_hi), lanteri_most = look_figures.TARGETS[lam]
         # Regression figures: 0 / 2.21 / 5.41 / 8.55 degrees, 0 / 1.30 / 3.29 / 4.08 %, Lanteri
         # 0 / 0.14 / 0.36 / 0.46 %, no flips.
@@ -522,7 +530,7 @@ def test_the_look_table_holds_on_the_first_head():
             # with the coarse ones on the whole (area-weighted 1.00), and the output lands within
             # 20 % of every moving anchor's coarse motion (0 of 57 over). Their least region
             # (0.60) is short of 0.85: README, "The look, measured".
-            transfer = look_figures.transfer_figures(s, V, F, abstract_labels, K, P)
+            transfer = transfer_figures()
             assert 0.85 <= transfer["rotation_ratio_mean"] <= 1.15, transfer
             assert transfer["anchors_over_20pct"] == 0, transfer
 
@@ -533,13 +541,7 @@ def test_the_scans_noise_triangles_do_not_flip_on_the_templates_planes():
     well-shaped triangle (three of those flipped at 2.9 while they were left unwatched)."""
     V, F, lm = shared_or_skip(meshgen.head_scan, 30000, seed=0)
     labels = np.asarray(lanteri.fit_template(V, F, up="y", forward="z").labels)
-    s = lanteri.Stylizer(V, F, labels, lm)
-    abstract_labels = np.asarray(s.abstraction.labels)
-    K = s.abstraction.region_count
-    for lam in look_figures.EXAGGERATIONS:
-        s.set_params(exaggeration=lam)
-        P = s.update().astype(np.float64)
-        figures = look_figures.look_figures(s, V, F, abstract_labels, K, P)
+    for lam, _, figures, _ in look_table_rows(V, F, labels, lm):
         assert figures["flips"] == 0, (lam, figures)
 
 
