@@ -142,6 +142,7 @@ void bind_stylizer(py::module_& m) {
                                d["total"] = t.total;
                                d["unfold_passes"] = t.unfold_passes;
                                d["patch_passes"] = t.patch_passes;
+                               d["resolves"] = t.resolves;
                                d["solved"] = s.last_update_solved();
                                d["smoothing_regions"] = s.last_smoothing_domains();
                                return d;

@@ -628,22 +628,24 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   // kSolves passes that lowers it there is followed by a warm re-solve and a whole blend, which
   // the next check then reads. Other passes redo only the vertices whose share they lowered, and
   // their check only the faces those moved; a plain update re-solves once more before the patches
-  // if they lowered it at a landmark. A drag's frame re-solves kSolves times at most. The patches
-  // leave the landmarks' vertices be (but where a landmark's own triangle folds), so they need no
-  // solve. (Most reliefs stay clear of the
-  // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
-  // regions' whole correction.)
+  // if they lowered it at a landmark. A drag's frame re-solves kSolves times at most, and only
+  // for a landmark's share that moved further than kShareTolerance from the last frame's. The
+  // patches leave the landmarks' vertices be (but where a landmark's own triangle folds), so they
+  // need no solve. (Most reliefs stay clear of the landmarks: on the 375k head an update re-solved
+  // once per update when every fold scaled its regions' whole correction.)
   constexpr int kSolves = 2;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
-  int solves = 0;
+  const bool warm = interactive && !cold;  // a drag's frame: see kShareTolerance
+  const double tolerance = warm ? kShareTolerance : 0.0;
   auto solve_again = [&] {
-    if (solves == 0 && !scaled_state_.empty()) solver_->set_state(scaled_state_);
+    if (!warm && timings_.resolves == 0 && !scaled_state_.empty())
+      solver_->set_state(scaled_state_);
     const int iterations = last_solved_ ? last_solve_.iterations : 0;
     last_solve_ = solve_coarse(cold, interactive);
     scaled_state_ = solver_->state();
     last_solve_.iterations += iterations;
     last_solved_ = true;
-    ++solves;
+    ++timings_.resolves;
     refresh_transforms();
     blend();
   };
@@ -652,13 +654,23 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   while (timings_.unfold_passes < kLocalPasses) {
     const std::vector<int> moved = unfold(moved_only);
     if (moved.empty()) {
+      // Nothing (more) folds. A drag's frame solved with the last frame's shares, which may be
+      // lower at a landmark than this frame's reliefs left them.
+      if (warm && resolve && timings_.resolves < kSolves &&
+          solver_->set_correction_share(share_, tolerance)) {
+        solve_again();
+        moved_only = false;
+        continue;
+      }
       checked = true;
       break;
     }
     ++timings_.unfold_passes;
-    // A relief that leaves the landmarks' shares as they were leaves the solve as it was. A
-    // drag's frame re-solves at most kSolves times in all (its finish redoes them).
-    if (resolve && solves < kSolves && solver_->set_correction_share(share_)) {
+    // A relief that leaves the landmarks' shares as the solve took them (in a drag's frame,
+    // within kShareTolerance) leaves the solve as it was. A drag's frame re-solves at most
+    // kSolves times in all (its finish redoes them).
+    if (resolve && timings_.resolves < kSolves &&
+        solver_->set_correction_share(share_, tolerance)) {
       solve_again();
       moved_only = false;
     } else {
@@ -682,7 +694,11 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
     moved_only = true;
     checked = false;
   }
-  if (solves == 0) scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
+  if (warm) {
+    if (last_solved_) scaled_state_ = solver_->state();  // where the next frame starts
+  } else if (timings_.resolves == 0) {
+    scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
+  }
 }
 
 SolveReport Stylizer::solve_coarse(bool converge, bool interactive) {
@@ -704,6 +720,11 @@ const MatrixX3f& Stylizer::update(bool interactive) {
   // 2.5: 0.05 % above the plain path's energy, its anchors 0.53 % of the diagonal away).
   const bool finishing = !interactive && !settled_;
   if (finishing) solve_dirty_ = true;
+  // The first solve (a one-shot result, the CLI's) and a drag's finish converge fully.
+  const bool cold = whole_state_.empty() || finishing;
+  // A drag's frame keeps the correction's shares at the landmarks where the last update left
+  // them, and starts from its solution (kShareTolerance).
+  const bool warm = interactive && !cold;
   if (solve_dirty_ && relieved_) {
     // A new solve starts from the whole correction; unfold() lowers it where it folds. A change
     // of the transfer alone (smoothing; planarization without the Lanteri constraints) keeps the
@@ -711,19 +732,19 @@ const MatrixX3f& Stylizer::update(bool interactive) {
     // wherever a fold near a landmark moved (a smoothing update 2 -> 50 ms on the 30k head), but
     // a smoothing drag back to its start then ends with less correction than it began with.
     std::fill(share_.begin(), share_.end(), 1.0f);
-    solver_->set_correction_share({});
     relieved_ = false;
   }
-  // The first solve (a one-shot result, the CLI's) and a drag's finish converge fully.
-  const bool cold = whole_state_.empty() || finishing;
   if (solve_dirty_) {
     auto t0 = Clock::now();
+    if (!warm) solver_->set_correction_share({});
     solver_->set_weights(params_.coarse);
     solver_->set_planarization(planarization());
-    if (!whole_state_.empty()) solver_->set_state(whole_state_);
+    const std::vector<double>& start =
+        warm && !scaled_state_.empty() ? scaled_state_ : whole_state_;
+    if (!start.empty()) solver_->set_state(start);
     settled_ = true;  // a new minimum to reach: a capped solve below says if it stopped short
     last_solve_ = solve_coarse(finishing, interactive);
-    whole_state_ = solver_->state();
+    (warm ? scaled_state_ : whole_state_) = solver_->state();
     solve_dirty_ = false;
     transforms_dirty_ = true;
     last_solved_ = true;

@@ -26,6 +26,7 @@ struct UpdateTimings {
   double solve = 0, weights = 0, blend = 0, total = 0;  // seconds
   int unfold_passes = 0;  // times the correction was lowered around folds (Stylizer::unfold)
   int patch_passes = 0;   // then, the passes that patched the output around its folds
+  int resolves = 0;       // re-solves after reliefs that moved the correction at a landmark
 };
 
 class Stylizer {
@@ -174,9 +175,22 @@ class Stylizer {
   // is where the Lanteri constraints measure them.
   std::vector<int> landmark_vertices_;
   // Warm starts: the last solution with the whole correction (where each update's solve starts
-  // from) and the last one with the scaled correction (where its re-solve starts from). Starting
-  // both from the last result had each update undo the last one's scaling, then redo it.
+  // from) and the last one with the scaled correction (where its re-solve starts from, and a
+  // drag's frame its solve). Starting both from the last result had each update undo the last
+  // one's scaling, then redo it.
   std::vector<double> whole_state_, scaled_state_;
+  // A drag's frame solves with the correction's shares at the landmarks as the last update
+  // ended them (the solver keeps them), and re-solves after a relief only where it moves a
+  // landmark's share further than this from them. From one slider step to the next they move
+  // little (the 375k head's: 0.002-0.055 an exaggeration step, under 0.006 a planarization
+  // step), so most frames no longer re-solve; before (until 2026-12-25) each frame solved with
+  // the whole correction and its reliefs scaled it back, re-solving about twice a frame on the
+  // 375k head. A share 0.02 off moves a landmark by 2 % of the correction there, a few
+  // thousandths of a percent of the head. Plain updates and a drag's finish still take the
+  // whole correction: from the last shares, plain planarization steps on a 30k head ended
+  // 0.85 % of the diagonal from a solve from rest (0.16 % this way), and a finished Flatten
+  // drag 0.75 % (0.0002 %).
+  static constexpr double kShareTolerance = 0.02;
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;

@@ -463,21 +463,24 @@ void CoarseSolver::set_region_planarity(int region, double factor) {
   region_planarity_[size_t(region)] = factor;
 }
 
-bool CoarseSolver::set_correction_share(const std::vector<float>& per_vertex) {
+bool CoarseSolver::set_correction_share(const std::vector<float>& per_vertex, double tolerance) {
   auto at = [&](const LandmarkBlend& b) {
     if (per_vertex.empty() || b.support.empty()) return 1.0;
     double share = 0;
     for (const auto& [v, w] : b.support) share += w * double(per_vertex.at(size_t(v)));
     return share;
   };
-  bool changed = false;
+  std::vector<std::array<double, 2>> shares(constraints_.size());
+  double change = 0;
   for (size_t k = 0; k < constraints_.size(); ++k) {
-    const std::array<double, 2> share{at(constraints_[k].a), at(constraints_[k].b)};
-    changed = changed || share != correction_share_[k];
-    correction_share_[k] = share;
+    shares[k] = {at(constraints_[k].a), at(constraints_[k].b)};
+    for (int i = 0; i < 2; ++i)
+      change = std::max(change, std::abs(shares[k][size_t(i)] - correction_share_[k][size_t(i)]));
   }
-  if (changed) ++fits_version_;
-  return changed;
+  if (change <= tolerance) return false;
+  correction_share_ = shares;
+  ++fits_version_;
+  return true;
 }
 
 void CoarseSolver::set_planarization(const std::vector<double>& mu) {

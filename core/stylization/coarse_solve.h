@@ -118,9 +118,10 @@ class CoarseSolver {
   bool has_lanteri_constraints() const { return !constraints_.empty(); }
   // The share of the anchor correction the transfer applies at each mesh vertex
   // (Stylizer::unfold), which the Lanteri constraints see through T(p) at their landmarks
-  // (LandmarkBlend::support). Empty: all of it everywhere. Returns whether a landmark's
-  // correction changed (if not, the solution stays what it was).
-  bool set_correction_share(const std::vector<float>& per_vertex);
+  // (LandmarkBlend::support). Empty: all of it everywhere. Takes them and returns true where a
+  // landmark's share moved further than tolerance from the one the solve has; otherwise keeps
+  // the solve's (and the solution stays what it was) and returns false.
+  bool set_correction_share(const std::vector<float>& per_vertex, double tolerance = 0.0);
 
   // Solves the current weights from the last solution. Re-solves the rest state first when a
   // weight that shapes it changed. `converge`: to the tight tolerance of a solve from rest, as

@@ -265,6 +265,34 @@ def test_smoothing_after_planarizing_keeps_the_reliefs_and_the_solve():
     assert resolves <= 1
 
 
+def test_a_drags_frames_re_solve_only_where_the_landmarks_shares_move():
+    """A drag's frame solves with the correction's shares at the landmarks as the last frame left
+    them, and re-solves after a relief only where one moved by more than 0.02
+    (Stylizer::kShareTolerance). On bench/bench_look.py's first head (30k), an exaggeration drag
+    from 1 to 2.5 in 30 frames re-solves 4 times in all; when every frame took the whole
+    correction and its reliefs scaled it back (until 2026-12-25), 11 times, once a frame from
+    lambda_d 2. The Lanteri measurements hold in every frame, and the finish lands where a solve
+    from rest does."""
+    V, F, lm = shared_or_skip(meshgen.head_scan, 30000, seed=0)
+    labels = lanteri.segment_vsa(V, F, regions=24)
+    diagonal = float(np.linalg.norm(np.ptp(V, axis=0)))
+    s = lanteri.Stylizer(V, F, labels, lm)
+    s.set_params(exaggeration=1.0)
+    s.update()
+    resolves, lanteri_most = 0, 0.0
+    for x in np.linspace(1.0, 2.5, 31)[1:]:
+        s.set_params(exaggeration=float(x))
+        P = s.update(interactive=True).astype(np.float64)
+        resolves += s.timings["resolves"]
+        lanteri_most = max(lanteri_most, max(s.measure_changes(P)))
+    assert resolves <= 6, resolves
+    assert lanteri_most < 5e-3, lanteri_most
+    finished = s.update().astype(np.float64)
+    direct = lanteri.Stylizer(V, F, labels, lm)
+    direct.set_params(exaggeration=2.5)
+    assert np.abs(finished - direct.update()).max() < 1e-3 * diagonal
+
+
 def test_lanteri_constraints_see_planarization(head_scan):
     """T(p) includes T^p(mu) (Eq. 3, 11): with landmarks, planarizing re-solves and the
     measurements stay closer than with the constraints off."""
