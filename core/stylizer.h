@@ -185,11 +185,11 @@ class Stylizer {
   // little (the 375k head's: 0.002-0.055 an exaggeration step, under 0.006 a planarization
   // step), so most frames no longer re-solve; before (until 2026-12-25) each frame solved with
   // the whole correction and its reliefs scaled it back, re-solving about twice a frame on the
-  // 375k head. A share 0.02 off moves a landmark by 2 % of the correction there, a few
-  // thousandths of a percent of the head. Plain updates and a drag's finish still take the
-  // whole correction: from the last shares, plain planarization steps on a 30k head ended
-  // 0.85 % of the diagonal from a solve from rest (0.16 % this way), and a finished Flatten
-  // drag 0.75 % (0.0002 %).
+  // 375k head. A share 0.02 off moves a landmark by 2 % of the correction there: the Lanteri
+  // measurements while dragging are as they were (the README's Speed). Plain updates and a
+  // drag's finish still take the whole correction: from the last shares, plain planarization
+  // steps on a 30k head ended 0.85 % of the diagonal from a solve from rest (0.16 % this way),
+  // and a finished Flatten drag 0.75 % (0.0002 %).
   static constexpr double kShareTolerance = 0.02;
 
   MatrixX3f V_;  // input positions (float, like the output)
