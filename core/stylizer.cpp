@@ -694,11 +694,8 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
     moved_only = true;
     checked = false;
   }
-  if (warm) {
-    if (last_solved_) scaled_state_ = solver_->state();  // where the next frame starts
-  } else if (timings_.resolves == 0) {
-    scaled_state_.clear();  // nothing re-solved: no scaled solve to start from
-  }
+  // (A drag's frame leaves its last solve in scaled_state_, where the next frame starts.)
+  if (!warm && timings_.resolves == 0) scaled_state_.clear();  // no scaled solve to start from
 }
 
 SolveReport Stylizer::solve_coarse(bool converge, bool interactive) {
