@@ -191,6 +191,12 @@ class Stylizer {
   // steps on a 30k head ended 0.85 % of the diagonal from a solve from rest (0.16 % this way),
   // and a finished Flatten drag 0.75 % (0.0002 %).
   static constexpr double kShareTolerance = 0.02;
+  // A plain update (and a drag's finish) re-solves after a relief where a landmark's share moved
+  // further than this from the one its solve took: a share 0.005 off moves a landmark by half a
+  // percent of the correction there. After the first relief's re-solve, the next ones (at most
+  // two more) moved the landmarks' shares by 0.0004-0.003 on the 375k head at lambda_d near 1,
+  // and re-solved for that alone (its plain update re-solved 28 times in 12 updates; 12 now).
+  static constexpr double kSettledShareTolerance = 0.005;
 
   MatrixX3f V_;  // input positions (float, like the output)
   double diagonal_ = 1.0;

@@ -293,6 +293,28 @@ def test_a_drags_frames_re_solve_only_where_the_landmarks_shares_move():
     assert np.abs(finished - direct.update()).max() < 1e-3 * diagonal
 
 
+def test_a_plain_update_re_solves_only_where_the_landmarks_shares_move():
+    """A plain update re-solves after a relief only where a landmark's share of the correction
+    moved by more than 0.005 from the one its solve took (Stylizer::kSettledShareTolerance). On
+    bench/bench_look.py's first head at 375k, twelve exaggeration updates around lambda_d 1
+    re-solve 12 times, once each after the first relief; when any change re-solved (until
+    2026-12-25), 28 times, the later re-solves for shares that had moved by 0.0004-0.003. The
+    Lanteri measurements hold as they did (0.11 % at worst either way)."""
+    V, F, lm = shared_or_skip(meshgen.head_scan, 375000, seed=0)
+    s = lanteri.Stylizer(V, F, lanteri.segment_vsa(V, F, regions=24), lm)
+    for warm in (1.0, 1.2, 0.9):
+        s.set_params(exaggeration=warm)
+        s.update()
+    resolves, lanteri_most = 0, 0.0
+    for i in range(12):
+        s.set_params(exaggeration=1.0 + 0.2 * np.sin(i))
+        P = s.update().astype(np.float64)
+        resolves += s.timings["resolves"]
+        lanteri_most = max(lanteri_most, max(s.measure_changes(P)))
+    assert resolves <= 16, resolves
+    assert lanteri_most < 2e-3, lanteri_most
+
+
 def test_lanteri_constraints_see_planarization(head_scan):
     """T(p) includes T^p(mu) (Eq. 3, 11): with landmarks, planarizing re-solves and the
     measurements stay closer than with the constraints off."""
