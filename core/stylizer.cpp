@@ -684,8 +684,9 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   // kSettledShareTolerance), so that the Lanteri constraints hold
   // the output that is shown (the 375k head at lambda_d 2.9, after 2.3, with the fold guards at
   // weight 30: 1.74 -> 0.69 %). A drag's frame leaves that to its finish. (Only after a pass that
-  // did not re-solve: with no pass at all, a face landmark's barycentric weights summing to
-  // 1 - 1e-16 read as a change.)
+  // did not re-solve: a re-solve took the shares as its pass left them. Before the tolerance,
+  // with no pass at all, a face landmark's barycentric weights summing to 1 - 1e-16 read as a
+  // change.)
   if (resolve && !interactive && moved_only && solver_->set_correction_share(share_, tolerance)) {
     solve_again();
     moved_only = checked = false;
