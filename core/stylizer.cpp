@@ -628,12 +628,12 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   // kSolves passes that lowers it there is followed by a warm re-solve and a whole blend, which
   // the next check then reads. Other passes redo only the vertices whose share they lowered, and
   // their check only the faces those moved; a plain update re-solves once more before the patches
-  // if they lowered it at a landmark. A plain update re-solves only for a landmark's share that
-  // moved further than kSettledShareTolerance from the one its solve took, a drag's frame
-  // kSolves times at most, and only for one that moved further than kShareTolerance. The
-  // patches leave the landmarks' vertices be (but where a landmark's own triangle folds), so they
-  // need no solve. (Most reliefs stay clear of the landmarks: on the 375k head an update re-solved
-  // once per update when every fold scaled its regions' whole correction.)
+  // if they lowered it at a landmark. A re-solve is only for a landmark's share that moved further
+  // than kSettledShareTolerance from the one the solve took (a drag's frame: kShareTolerance, and
+  // kSolves re-solves at most). The patches leave the landmarks' vertices be (but where a
+  // landmark's own triangle folds), so they need no solve. (Most reliefs stay clear of the
+  // landmarks: on the 375k head an update re-solved once per update when every fold scaled its
+  // regions' whole correction.)
   constexpr int kSolves = 2;
   const bool resolve = params_.coarse.lanteri && solver_->has_lanteri_constraints();
   const bool warm = interactive && !cold;  // a drag's frame: see kShareTolerance
@@ -681,12 +681,10 @@ void Stylizer::settle_correction(bool cold, bool interactive) {
   }
   // The passes after the last re-solve may have lowered the correction at a landmark: a plain
   // update solves once more with the shares as they ended (where one moved further than
-  // kSettledShareTolerance), so that the Lanteri constraints hold
-  // the output that is shown (the 375k head at lambda_d 2.9, after 2.3, with the fold guards at
-  // weight 30: 1.74 -> 0.69 %). A drag's frame leaves that to its finish. (Only after a pass that
-  // did not re-solve: a re-solve took the shares as its pass left them. Before the tolerance,
-  // with no pass at all, a face landmark's barycentric weights summing to 1 - 1e-16 read as a
-  // change.)
+  // kSettledShareTolerance), so that the Lanteri constraints hold the output that is shown (the
+  // 375k head at lambda_d 2.9, after 2.3, with the fold guards at weight 30: 1.74 -> 0.69 %). A
+  // drag's frame leaves that to its finish. (Only after a pass that did not re-solve: a re-solve
+  // took the shares as its pass left them.)
   if (resolve && !interactive && moved_only && solver_->set_correction_share(share_, tolerance)) {
     solve_again();
     moved_only = checked = false;
